@@ -1,0 +1,15 @@
+"""flybyinv: an asteroid's mass distribution from the orbit and spin of a close planetary flyby.
+
+Pipeline (design.md)::
+
+    Scenario -> MassModel -> Trajectory -> Observations -> Estimate -> Campaign -> Report
+
+Conventions: SI units; inertial frame N geocentric non-rotating; body frame B = the shape's axes
+with origin at the reference point; quaternions scalar-first rotating B into N; angular velocity
+of B relative to N expressed in B; centre-of-mass offset ``c`` from the reference point in B.
+"""
+
+__version__ = "0.1.0"
+
+GM_EARTH = 3.986004418e14
+"""Earth's gravitational parameter (m^3 s^-2), design.md."""

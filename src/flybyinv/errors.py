@@ -1,0 +1,55 @@
+"""Exceptions and warnings of flybyinv; each says what to check next.
+
+All errors derive from :class:`FlybyinvError` (itself a ``ValueError`` where the cause is bad
+input, so callers that catch ``ValueError`` keep working).
+"""
+
+from __future__ import annotations
+
+
+class FlybyinvError(Exception):
+    """Base class of every flybyinv error."""
+
+
+class ShapeError(FlybyinvError, ValueError):
+    """A shape cannot hold a body: mesh not closed or not consistently oriented, zero volume,
+    unreadable file. Check the file named in the message (repair it with trimesh or MeshLab)."""
+
+
+class DensityError(FlybyinvError, ValueError):
+    """A density model gave a negative or non-finite density, or a grid too coarse to hold a
+    point. Check the density parameters or raise the resolution."""
+
+
+class IntegrationError(FlybyinvError, RuntimeError):
+    """The propagation failed. Check the initial state and the step size / tolerances."""
+
+
+class StepSizeUnderflow(IntegrationError):
+    """The adaptive integrator's step fell below its minimum: the tolerance is too tight for
+    float64 or the trajectory passes too close to Earth."""
+
+
+class SurfaceImpact(IntegrationError):
+    """The centre of mass came within Earth's radius. Check the initial velocity direction."""
+
+
+class ScenarioError(FlybyinvError, ValueError):
+    """A scenario file has a missing field, a field of the wrong type or out of range; the
+    message names the field as ``section.key``."""
+
+
+class ObservationFileError(FlybyinvError, ValueError):
+    """An observation file is malformed: missing columns, unknown units, NaN values, a time
+    column that does not increase, or a schema version this release cannot read. The message
+    names the file and the column."""
+
+
+class EstimationError(FlybyinvError, ValueError):
+    """An inversion could not start: data too short for the stencil, inconsistent body and
+    observations, or bad estimator options."""
+
+
+class ObservabilityWarning(UserWarning):
+    """Parameters are not (or barely) observable from these data: the estimate's covariance is
+    unbounded or the torque signal is below the noise. Do not trust the numbers."""
