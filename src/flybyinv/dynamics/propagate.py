@@ -1,0 +1,186 @@
+"""``propagate``: fly a :class:`~flybyinv.body.MassModel` past Earth (paper Sec. 2.3)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from scipy.integrate._ivp import dop853_coefficients as _dop
+
+from .. import GM_EARTH
+from ..body.mass_model import MassModel
+from ..core.dynamics import dop853 as _k853
+from ..core.dynamics import rk4 as _krk4
+from ..core.dynamics.eom import (GRAVITY_DIRECT_SUM, GRAVITY_MASS_MOMENTS, TRANSLATION_COUPLED,
+                                 TRANSLATION_KEPLER, rhs)
+from ..errors import IntegrationError, StepSizeUnderflow, SurfaceImpact
+from .._progress import progress_bar
+from .initial import InitialState
+from .models import DOP853, RK4, TRANSLATIONS, DirectSumGravity, MassMomentGravity
+from .trajectory import Trajectory
+
+EARTH_RADIUS = 6.371e6
+"""Mean Earth radius (m): a centre of mass below it is a surface impact."""
+
+_CHUNK_RK4_STEPS = 2000
+_CHUNK_OUTPUTS = 1000
+_TABLEAU = tuple(np.ascontiguousarray(a, dtype=np.float64)
+                 for a in (_dop.A, _dop.B, _dop.C, _dop.E3, _dop.E5, _dop.D))
+
+
+def model_arrays(body: MassModel, gravity, translation: str, gm: float):
+    """Pack the body and model choice into the kernel's plain arrays (see ``core.dynamics.eom``)."""
+    I = np.array(body.inertia_tensor)
+    kind = GRAVITY_DIRECT_SUM if isinstance(gravity, DirectSumGravity) else GRAVITY_MASS_MOMENTS
+    degree = gravity.degree if isinstance(gravity, MassMomentGravity) else 0
+    trans = TRANSLATION_KEPLER if translation == "kepler" else TRANSLATION_COUPLED
+    params = np.concatenate([[gm, body.total_mass, kind, degree, trans],
+                             I.ravel(), np.linalg.inv(I).ravel(), [0.0]])
+    d = np.ascontiguousarray(body.points_about_com)
+    m = np.ascontiguousarray(body.masses)
+    if kind == GRAVITY_MASS_MOMENTS:  # the cloud is not needed: pass empty arrays
+        d, m = np.zeros((0, 3)), np.zeros(0)
+    first_moment = m @ d if m.size else np.zeros(3)
+    return params, np.array(body.inertia_integrals), d, m, first_moment
+
+
+def propagate(body: MassModel, initial: InitialState, t_end: float, *,
+              gravity: MassMomentGravity | DirectSumGravity | None = None,
+              translation: str = "coupled", integrator: RK4 | DOP853 | None = None,
+              output_step: float | None = None, t_start: float = 0.0, gm: float = GM_EARTH,
+              progress: bool | str = False) -> Trajectory:
+    """Integrate the coupled orbit and attitude (Eqs. 3–6) from ``t_start`` to ``t_end``.
+
+    Parameters
+    ----------
+    body : MassModel
+        The rigid body (inertia tensor, inertia integrals and cloud in B).
+    initial : InitialState
+        State at ``t_start``.
+    t_end : float
+        Final time (s).
+    gravity : MassMomentGravity or DirectSumGravity, optional
+        Force/torque model; default ``MassMomentGravity(4)``.
+    translation : {"coupled", "kepler"}
+        ``"coupled"``: the centre of mass feels the body model's force (Eq. 4);
+        ``"kepler"``: a point-mass orbit (paper assumption 3).
+    integrator : RK4 or DOP853, optional
+        Default ``RK4(dt=5.0)``, the paper's.
+    output_step : float, optional
+        Sampling interval of the returned trajectory (s); default the RK4 step, or 5 s for DOP853.
+        For RK4 it must be a whole multiple of ``dt``.
+    gm : float
+        Earth's GM (m^3/s^2); 0 gives a torque-free, force-free body.
+    progress : bool or str
+        Show a tqdm progress bar (a string is used as its description).
+
+    Returns
+    -------
+    Trajectory
+        States at ``t_start, t_start + output_step, ...`` up to ``t_end``.
+
+    Raises
+    ------
+    SurfaceImpact
+        The centre of mass came within Earth's radius.
+    StepSizeUnderflow, IntegrationError
+        The adaptive integrator could not meet its tolerance.
+    """
+    gravity = MassMomentGravity() if gravity is None else gravity
+    integrator = RK4() if integrator is None else integrator
+    if not isinstance(body, MassModel):
+        raise TypeError("`body` must be a flybyinv MassModel (see flybyinv.body.build_body)")
+    if not isinstance(initial, InitialState):
+        raise TypeError("`initial` must be an InitialState")
+    if not isinstance(gravity, (MassMomentGravity, DirectSumGravity)):
+        raise TypeError("`gravity` must be MassMomentGravity(...) or DirectSumGravity()")
+    if not isinstance(integrator, (RK4, DOP853)):
+        raise TypeError("`integrator` must be RK4(...) or DOP853(...)")
+    if translation not in TRANSLATIONS:
+        raise ValueError(f"`translation` must be one of {TRANSLATIONS}, got {translation!r}")
+    if not (math.isfinite(t_end) and math.isfinite(t_start) and t_end > t_start):
+        raise ValueError(f"`t_end` ({t_end}) must be finite and after `t_start` ({t_start})")
+    if not (math.isfinite(gm) and gm >= 0):
+        raise ValueError(f"`gm` must be finite and >= 0, got {gm}")
+    if output_step is None:
+        output_step = integrator.dt if isinstance(integrator, RK4) else 5.0
+    if not (math.isfinite(output_step) and output_step > 0):
+        raise ValueError(f"`output_step` must be positive, got {output_step}")
+    r0 = float(np.linalg.norm(initial.r_c))
+    r_min = EARTH_RADIUS if gm > 0 else -1.0
+    if gm > 0 and r0 < EARTH_RADIUS:
+        raise SurfaceImpact(f"initial |r_c| = {r0:.6g} m is inside Earth (radius {EARTH_RADIUS} m)")
+    arrays = model_arrays(body, gravity, translation, gm)
+    y0 = initial.packed()
+    n_out = int(math.floor((t_end - t_start) / output_step + 1e-9))
+    wall = time.perf_counter()
+    if isinstance(integrator, RK4):
+        t, y, info = _run_rk4(y0, t_start, integrator.dt, output_step, n_out, arrays, r_min,
+                              progress)
+    else:
+        t, y, info = _run_dop853(y0, t_start, t_end, output_step, n_out, integrator, arrays,
+                                 r_min, progress)
+    meta = {
+        "gravity": gravity.kind, "degree": getattr(gravity, "degree", None),
+        "translation": translation, "integrator": type(integrator).__name__,
+        "integrator_settings": {k: getattr(integrator, k) for k in integrator.__slots__},
+        "gm": gm, "wall_time_s": time.perf_counter() - wall, "body": body.name, **info,
+    }
+    return Trajectory(t=t, r_c=y[:, 0:3], v_c=y[:, 3:6], q=y[:, 6:10], omega=y[:, 10:13],
+                      meta=meta)
+
+
+def _run_rk4(y0, t_start, dt, output_step, n_out, arrays, r_min, progress):
+    stride = output_step / dt
+    if abs(stride - round(stride)) > 1e-9 * stride:
+        raise ValueError(f"`output_step` ({output_step} s) must be a whole multiple of the RK4 "
+                         f"step ({dt} s)")
+    stride = int(round(stride))
+    total_steps = n_out * stride
+    ts, ys = [np.array([t_start])], [y0[None, :]]
+    y, done = y0.copy(), 0
+    with progress_bar(progress, total=total_steps, unit="step", desc="RK4") as bar:
+        while done < total_steps:
+            n = min(_CHUNK_RK4_STEPS * stride, total_steps - done)
+            t, yy, status, steps = _krk4.rk4_propagate(t_start + done * dt, y, dt, n, stride,
+                                                       *arrays, r_min)
+            if status == _krk4.STATUS_IMPACT:
+                raise SurfaceImpact(f"centre of mass inside Earth at t = "
+                                    f"{t_start + (done + steps) * dt:.1f} s: check the initial "
+                                    "velocity direction")
+            ts.append(t[1:])
+            ys.append(yy[1:])
+            y = yy[-1].copy()
+            done += n
+            bar.update(n)
+    return np.concatenate(ts), np.vstack(ys), {"n_steps": total_steps, "nfev": 4 * total_steps}
+
+
+def _run_dop853(y0, t_start, t_end, output_step, n_out, integ, arrays, r_min, progress):
+    t_eval = t_start + output_step * np.arange(n_out + 1)
+    atol = integ.atol_vector(y0)
+    f = rhs(t_start, y0, *arrays)
+    t, y, h = t_start, y0.copy(), 0.0
+    dense = np.zeros((9, 13))
+    out = []
+    n_acc = n_rej = nfev = 0
+    with progress_bar(progress, total=t_eval.size, unit="sample", desc="DOP853") as bar:
+        for lo in range(0, t_eval.size, _CHUNK_OUTPUTS):
+            chunk = t_eval[lo:lo + _CHUNK_OUTPUTS]
+            ye, status, a, r, nf, k, t, y, f, h = _k853.dop853_propagate(
+                t, y, f, h, dense, t_end, chunk, integ.rtol, atol, integ.max_step,
+                integ.max_steps - n_acc - n_rej, *arrays, r_min, *_TABLEAU)
+            n_acc, n_rej, nfev = n_acc + a, n_rej + r, nfev + nf
+            if status == _k853.STATUS_IMPACT:
+                raise SurfaceImpact(f"centre of mass inside Earth near t = {t:.1f} s: check the "
+                                    "initial velocity direction")
+            if status == _k853.STATUS_STEP_UNDERFLOW:
+                raise StepSizeUnderflow(f"step size underflow at t = {t:.6g} s with rtol = "
+                                        f"{integ.rtol}: loosen the tolerance")
+            if status == _k853.STATUS_MAX_STEPS:
+                raise IntegrationError(f"more than max_steps = {integ.max_steps} steps before "
+                                       f"t = {t:.6g} s: raise `max_steps` or loosen `rtol`")
+            out.append(ye[:k])
+            bar.update(k)
+    return t_eval, np.vstack(out), {"n_steps": n_acc, "n_rejected": n_rej, "nfev": nfev + 1}
