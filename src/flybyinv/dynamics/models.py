@@ -76,9 +76,9 @@ class DOP853:
     def atol_vector(self, y0: np.ndarray) -> np.ndarray:
         if self.atol is not None:
             return np.full(13, float(self.atol))
-        scales = np.concatenate([
-            np.full(3, np.linalg.norm(y0[0:3])), np.full(3, np.linalg.norm(y0[3:6])),
-            np.ones(4), np.full(3, max(np.linalg.norm(y0[10:13]), 1e-300))])
+        block = [max(float(np.linalg.norm(y0[a:b])), 1e-300) for a, b in ((0, 3), (3, 6), (10, 13))]
+        scales = np.concatenate([np.full(3, block[0]), np.full(3, block[1]), np.ones(4),
+                                 np.full(3, block[2])])
         return self.rtol * scales
 
 
