@@ -1,0 +1,1 @@
+"""Kernels of the observe stage: plain float64 arrays in SI, no objects."""

@@ -1,0 +1,153 @@
+"""Observation noise models (design.md, "Relative noise"; paper Sections 2.2 and 3.3)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.observe.observables import perturb_attitude, relative_sigma
+
+KINDS = ("relative", "absolute")
+LEVELS = ("position", "velocity", "attitude", "angular_velocity")
+
+
+@dataclass(frozen=True, slots=True)
+class NoiseModel:
+    """Gaussian noise levels of the four observables.
+
+    Parameters
+    ----------
+    position, velocity, angular_velocity : float
+        Noise level of the reference-point position ``r_o``, its velocity ``v_o`` and the
+        angular velocity ``omega``. With ``kind="relative"`` each Cartesian component of the
+        vector ``x`` at a sample gets Gaussian noise of sigma ``level × |x|`` (|x| of the true
+        value at that sample; dimensionless level). With ``kind="absolute"`` the sigma is the
+        level itself in SI units: m, m/s and rad/s.
+    attitude : float
+        Attitude noise (rad), for both kinds: the observed quaternion is
+        ``q_obs = q ⊗ dq(e)``, where the error rotation vector ``e`` **in the body frame B** has
+        independent Gaussian components of sigma ``attitude``; ``R(q_obs) = R(q) R(dq)``. The
+        result is renormalised to unit norm.
+    kind : {"relative", "absolute"}
+        How ``position``, ``velocity`` and ``angular_velocity`` are read (see above).
+    name : str
+        Label recorded in the observations' metadata.
+
+    Raises
+    ------
+    TypeError
+        A level that is not a number, or a ``name`` that is not a string.
+    ValueError
+        A level that is not finite and >= 0 (the message names the field), or an unknown
+        ``kind``.
+
+    Examples
+    --------
+    >>> noise = NoiseModel.paper_baseline()
+    >>> noise.position, noise.attitude, noise.kind
+    (1e-07, 0.0001, 'relative')
+    >>> NoiseModel(position=1e-10, velocity=1e-9, name="fig12b").is_none
+    False
+    """
+
+    position: float = 0.0
+    velocity: float = 0.0
+    attitude: float = 0.0
+    angular_velocity: float = 0.0
+    kind: str = "relative"
+    name: str = "custom"
+
+    def __post_init__(self):
+        for field_name in LEVELS:
+            value = getattr(self, field_name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
+                                                                 np.integer)):
+                raise TypeError(f"`{field_name}` must be a number, got {value!r}")
+            value = float(value)
+            if not math.isfinite(value) or value < 0.0:
+                raise ValueError(f"`{field_name}` must be finite and >= 0, got {value!r}")
+            object.__setattr__(self, field_name, value)
+        if self.kind not in KINDS:
+            raise ValueError(f"`kind` must be one of {KINDS}, got {self.kind!r}")
+        if not isinstance(self.name, str):
+            raise TypeError(f"`name` must be a string, got {self.name!r}")
+
+    @classmethod
+    def paper_baseline(cls) -> NoiseModel:
+        """The paper's baseline (Section 3.3): relative 1e-7 on position, velocity and angular
+        velocity, 1e-4 rad on attitude."""
+        return cls(position=1e-7, velocity=1e-7, attitude=1e-4, angular_velocity=1e-7,
+                   kind="relative", name="paper_baseline")
+
+    @classmethod
+    def none(cls) -> NoiseModel:
+        """No noise: observations equal the true states (all sigmas zero)."""
+        return cls(kind="relative", name="none")
+
+    @property
+    def is_none(self) -> bool:
+        """True when every level is zero."""
+        return all(getattr(self, f) == 0.0 for f in LEVELS)
+
+    def to_dict(self) -> dict:
+        """Plain dict ``{name, kind, position, velocity, attitude, angular_velocity}``."""
+        out = {"name": self.name, "kind": self.kind}
+        out.update({f: getattr(self, f) for f in LEVELS})
+        return out
+
+    @classmethod
+    def from_dict(cls, d: dict) -> NoiseModel:
+        """Inverse of :meth:`to_dict` (unknown keys raise ``ValueError`` naming them)."""
+        unknown = set(d) - set(LEVELS) - {"name", "kind"}
+        if unknown:
+            raise ValueError(f"`noise` has unknown key(s) {sorted(unknown)}; "
+                             f"allowed: name, kind, {', '.join(LEVELS)}")
+        return cls(**d)
+
+
+def apply_noise(noise: NoiseModel, r_o, v_o, q, omega, rng: np.random.Generator):
+    """Draw the noisy observables and their 1-sigma arrays.
+
+    The standard normals are always drawn in one block of shape (4, n, 3) in the fixed order
+    position, velocity, attitude, angular velocity, so a seed gives the same noise realisation
+    on one observable whether or not the others are switched on (common random numbers for
+    sensitivity sweeps such as the paper's Figs. 11–12).
+
+    Parameters
+    ----------
+    noise : NoiseModel
+    r_o, v_o : ndarray, shape (n, 3)
+        True reference-point position (m) and velocity (m/s) in N.
+    q : ndarray, shape (n, 4)
+        True attitude quaternions, B -> N.
+    omega : ndarray, shape (n, 3)
+        True angular velocity in B (rad/s).
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    values : tuple of ndarray
+        Noisy ``(r_o, v_o, q, omega)``.
+    sigmas : tuple of ndarray, each shape (n, 3)
+        ``(sigma_r, sigma_v, sigma_att, sigma_omega)`` in m, m/s, rad and rad/s.
+    """
+    n = r_o.shape[0]
+    if noise.kind == "relative":
+        s_r = relative_sigma(r_o, noise.position)
+        s_v = relative_sigma(v_o, noise.velocity)
+        s_w = relative_sigma(omega, noise.angular_velocity)
+    else:
+        s_r = np.full((n, 3), noise.position)
+        s_v = np.full((n, 3), noise.velocity)
+        s_w = np.full((n, 3), noise.angular_velocity)
+    s_a = np.full((n, 3), noise.attitude)
+    if noise.is_none:
+        return (r_o.copy(), v_o.copy(), q.copy(), omega.copy()), (s_r, s_v, s_a, s_w)
+    z = rng.standard_normal((4, n, 3))
+    r_obs = r_o + s_r * z[0]
+    v_obs = v_o + s_v * z[1]
+    q_obs = perturb_attitude(q, s_a * z[2]) if noise.attitude > 0.0 else q.copy()
+    w_obs = omega + s_w * z[3]
+    return (r_obs, v_obs, q_obs, w_obs), (s_r, s_v, s_a, s_w)
