@@ -56,7 +56,7 @@ def test_direct_sum_equals_mass_moments(cloud, distance):
     rng = np.random.default_rng(3)
     r = rng.normal(size=3)
     r *= distance / np.linalg.norm(r)
-    F1, t1 = force_torque_direct_sum(r, d, m, m @ d, m.sum(), GM_EARTH)
+    F1, t1 = force_torque_direct_sum(r, np.ascontiguousarray(d.T), m, m @ d, m.sum(), GM_EARTH)
     F2, t2 = force_torque_mass_moments(r, T, 4, GM_EARTH)
     assert np.linalg.norm(F1 - F2) <= 1e-15 * np.linalg.norm(F1)
     assert np.linalg.norm(t1 - t2) <= 1e-13 * np.linalg.norm(t1)
@@ -76,7 +76,7 @@ def test_truncation_error_falls_with_degree(cloud):
     # Each extra degree gains a factor ~|d|/|r| (~1e-5 here) in the torque.
     d, m, T = cloud
     r = np.array([3.0e7, 2.0e7, -1.0e7])
-    _, exact = force_torque_direct_sum(r, d, m, m @ d, m.sum(), GM_EARTH)
+    _, exact = force_torque_direct_sum(r, np.ascontiguousarray(d.T), m, m @ d, m.sum(), GM_EARTH)
     errs = [np.linalg.norm(force_torque_mass_moments(r, T, k, GM_EARTH)[1] - exact)
             for k in (2, 3, 4)]
     assert errs[1] < 1e-3 * errs[0] and errs[2] < 1e-3 * errs[1]
@@ -88,7 +88,7 @@ def test_fastmath_direct_sum_against_compensated_reference(cloud):
     # (the re-associated float64 sum of 5,000 well-conditioned terms errs by ~sqrt(n) eps).
     d, m, T = cloud
     r = np.array([3.0e7, 2.0e7, -1.0e7])
-    F, tau = force_torque_direct_sum(r, d, m, m @ d, m.sum(), GM_EARTH)
+    F, tau = force_torque_direct_sum(r, np.ascontiguousarray(d.T), m, m @ d, m.sum(), GM_EARTH)
     r2 = r @ r
     rn = math.sqrt(r2)
     e = 2 * d @ r + np.einsum("ij,ij->i", d, d)
@@ -108,7 +108,7 @@ def test_numpy_baseline_agrees_within_its_cancellation(cloud):
     # The naive sum loses ~|r|/|d| digits in the torque: agreement only to ~1e-10 at 3.8e7 m.
     d, m, T = cloud
     r = np.array([3.0e7, 2.0e7, -1.0e7])
-    F1, t1 = force_torque_direct_sum(r, d, m, m @ d, m.sum(), GM_EARTH)
+    F1, t1 = force_torque_direct_sum(r, np.ascontiguousarray(d.T), m, m @ d, m.sum(), GM_EARTH)
     F2, t2 = force_torque_direct_sum_numpy(r, np.eye(3), d, m, GM_EARTH)
     assert np.linalg.norm(F1 - F2) <= 1e-14 * np.linalg.norm(F1)
     assert np.linalg.norm(t1 - t2) <= 1e-8 * np.linalg.norm(t1)

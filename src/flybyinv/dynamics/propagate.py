@@ -37,11 +37,11 @@ def model_arrays(body: MassModel, gravity, translation: str, gm: float):
     trans = TRANSLATION_KEPLER if translation == "kepler" else TRANSLATION_COUPLED
     params = np.concatenate([[gm, body.total_mass, kind, degree, trans],
                              I.ravel(), np.linalg.inv(I).ravel(), [0.0]])
-    d = np.ascontiguousarray(body.points_about_com)
+    d = np.ascontiguousarray(body.points_about_com.T)  # (3, n) rows vectorise the sum
     m = np.ascontiguousarray(body.masses)
     if kind == GRAVITY_MASS_MOMENTS:  # the cloud is not needed: pass empty arrays
-        d, m = np.zeros((0, 3)), np.zeros(0)
-    first_moment = m @ d if m.size else np.zeros(3)
+        d, m = np.zeros((3, 0)), np.zeros(0)
+    first_moment = d @ m if m.size else np.zeros(3)
     return params, np.array(body.inertia_integrals), d, m, first_moment
 
 

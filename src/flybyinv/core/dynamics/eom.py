@@ -7,8 +7,8 @@ Model parameters travel as plain arrays so one compiled right-hand side serves e
 ``params`` (float64, 24): ``[gm, total_mass, gravity_kind, degree, translation_kind,
 I (9, row-major, kg m^2), I^-1 (9)]`` where gravity_kind 0 = mass moments, 1 = direct sum, and
 translation_kind 0 = coupled (force from the body model, Eq. 4), 1 = Keplerian (paper assumption 3:
-``-GM r / |r|^3``). ``T`` (35,) are the inertia integrals; ``d`` (n, 3), ``m`` (n,) the cloud about
-its centre of mass; ``first_moment`` (3,) = sum m d.
+``-GM r / |r|^3``). ``T`` (35,) are the inertia integrals; ``d`` (3, n) (coordinate rows), ``m`` (n,)
+the cloud about its centre of mass; ``first_moment`` (3,) = sum m d.
 """
 
 from __future__ import annotations

@@ -126,13 +126,17 @@ def force_torque_mass_moments(r_b, T, degree, gm):
     return F, tau
 
 
-@jit(parallel=True, fastmath=REDUCTION_FASTMATH)
-def _direct_sum_accumulate(r_b, d, m):
-    """Accumulators S1 = sum m d/|s|^3, S2 = sum m k, S3 = sum m k d (see module docstring)."""
-    rx, ry, rz = r_b[0], r_b[1], r_b[2]
-    r2 = rx * rx + ry * ry + rz * rz
-    rn = math.sqrt(r2)
-    inv_r3 = 1.0 / (r2 * rn)
+N_CHUNKS = 8
+"""The cloud is summed in this many fixed chunks (independent of the thread count, so results do
+not change with the number of threads)."""
+
+
+@jit(fastmath=REDUCTION_FASTMATH)
+def _direct_sum_chunk(rx, ry, rz, r2, rn, inv_r3, dx, dy, dz, m):
+    """S1, S2, S3 (module docstring) summed over the points of the given slices.
+
+    A plain loop over contiguous coordinate arrays so LLVM vectorises it (re-association is
+    allowed here and only here; a test bounds the result against an exactly rounded sum)."""
     s1x = 0.0
     s1y = 0.0
     s1z = 0.0
@@ -140,27 +144,53 @@ def _direct_sum_accumulate(r_b, d, m):
     s3x = 0.0
     s3y = 0.0
     s3z = 0.0
-    for i in prange(d.shape[0]):
-        dx, dy, dz = d[i, 0], d[i, 1], d[i, 2]
-        e = 2.0 * (rx * dx + ry * dy + rz * dz) + (dx * dx + dy * dy + dz * dz)  # |s|^2 - |r|^2
+    for i in range(m.shape[0]):
+        x = dx[i]
+        y = dy[i]
+        z = dz[i]
+        e = 2.0 * (rx * x + ry * y + rz * z) + (x * x + y * y + z * z)  # |s|^2 - |r|^2
         ss = r2 + e
         sn = math.sqrt(ss)
         s3 = ss * sn
         inv = 1.0 / ((rn + sn) * s3)
         inv_s3 = (rn + sn) * inv
-        # 1/|r|^3 - 1/|s|^3 = -e (r^2 + |r||s| + s^2) / ((|r|+|s|) |s|^3 |r|^3)
+        # k = 1/|r|^3 - 1/|s|^3 = e (r^2 + |r||s| + s^2) / ((|r|+|s|) |s|^3 |r|^3)
         k = e * (r2 + rn * sn + ss) * inv * inv_r3
         mi = m[i]
-        mi_s3 = mi * inv_s3
-        s1x += mi_s3 * dx
-        s1y += mi_s3 * dy
-        s1z += mi_s3 * dz
+        a = mi * inv_s3
+        s1x += a * x
+        s1y += a * y
+        s1z += a * z
         mk = mi * k
         s2 += mk
-        s3x += mk * dx
-        s3y += mk * dy
-        s3z += mk * dz
+        s3x += mk * x
+        s3y += mk * y
+        s3z += mk * z
     return s1x, s1y, s1z, s2, s3x, s3y, s3z
+
+
+@jit(parallel=True)
+def _direct_sum_accumulate(r_b, d, m):
+    """Accumulators S1 = sum m d/|s|^3, S2 = sum m k, S3 = sum m k d over the cloud.
+
+    ``d`` is (3, n): coordinate rows, contiguous for vectorisation."""
+    rx, ry, rz = r_b[0], r_b[1], r_b[2]
+    r2 = rx * rx + ry * ry + rz * rz
+    rn = math.sqrt(r2)
+    inv_r3 = 1.0 / (r2 * rn)
+    n = m.shape[0]
+    parts = np.zeros((N_CHUNKS, 7))
+    for c in prange(N_CHUNKS):
+        lo = c * n // N_CHUNKS
+        hi = (c + 1) * n // N_CHUNKS
+        acc = _direct_sum_chunk(rx, ry, rz, r2, rn, inv_r3, d[0, lo:hi], d[1, lo:hi],
+                                d[2, lo:hi], m[lo:hi])
+        for j in range(7):
+            parts[c, j] = acc[j]
+    tot = np.zeros(7)
+    for c in range(N_CHUNKS):
+        tot += parts[c]
+    return tot[0], tot[1], tot[2], tot[3], tot[4], tot[5], tot[6]
 
 
 @jit
@@ -171,8 +201,8 @@ def force_torque_direct_sum(r_b, d, m, first_moment, total_mass, gm):
     ----------
     r_b : ndarray (3,)
         Earth-centre to body-centre-of-mass vector in B (m).
-    d : ndarray (n, 3)
-        Mass-point positions relative to the centre of mass, in B (m).
+    d : ndarray (3, n)
+        Mass-point positions relative to the centre of mass, in B (m), one row per coordinate.
     m : ndarray (n,)
         Point masses (kg).
     first_moment : ndarray (3,)
