@@ -1,0 +1,279 @@
+"""Scenario files (TOML): what body, which flyby, how it is propagated and observed.
+
+Every field is checked on load; an error names it as ``section.key`` with the allowed values.
+See ``builtin/*.toml`` for complete, commented examples.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import ScenarioError
+
+SHAPES = ("ellipsoid", "apophis-like", "file")
+DENSITIES = ("uniform", "radial", "bilobed", "rubble-pile")
+GRAVITIES = ("mass-moments", "direct-sum")
+INTEGRATORS = ("rk4", "dop853")
+TRANSLATIONS = ("coupled", "kepler")
+NOISES = ("none", "paper-baseline")
+
+_SECTIONS = {
+    "scenario": {"name", "description"},
+    "body": {"shape", "semi_axes", "file", "units", "reference", "scale_to", "density",
+             "density_params", "total_mass", "n_points", "spacing"},
+    "orbit": {"distance", "speed", "perigee", "r_c", "v_c", "gm"},
+    "attitude": {"q0", "spin_rate", "spin_axis"},
+    "propagation": {"duration", "integrator", "dt", "rtol", "output_step", "gravity", "degree",
+                    "translation"},
+    "observation": {"cadence", "window", "noise", "seed"},
+}
+
+
+class _Fields:
+    """Typed access to one TOML table, raising ScenarioError that names ``section.key``."""
+
+    def __init__(self, section: str, table: dict, source: str):
+        self.section, self.table, self.source = section, table, source
+        unknown = set(table) - _SECTIONS[section]
+        if unknown:
+            self.fail(sorted(unknown)[0], f"is not a known field; allowed: "
+                      f"{', '.join(sorted(_SECTIONS[section]))}")
+
+    def fail(self, key, why):
+        raise ScenarioError(f"{self.source}: `{self.section}.{key}` {why}")
+
+    def number(self, key, default=None, *, positive=False, nonneg=False, required=False):
+        if key not in self.table:
+            if required:
+                self.fail(key, "is required")
+            return default
+        v = self.table[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            self.fail(key, f"must be a finite number, got {v!r}")
+        if positive and v <= 0:
+            self.fail(key, f"must be > 0, got {v!r}")
+        if nonneg and v < 0:
+            self.fail(key, f"must be >= 0, got {v!r}")
+        return float(v)
+
+    def integer(self, key, default=None, *, lo=None, hi=None):
+        if key not in self.table:
+            return default
+        v = self.table[key]
+        if isinstance(v, bool) or not isinstance(v, int):
+            self.fail(key, f"must be an integer, got {v!r}")
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            self.fail(key, f"must be in [{lo}, {hi}], got {v}")
+        return int(v)
+
+    def choice(self, key, allowed, default=None):
+        v = self.table.get(key, default)
+        if v not in allowed:
+            self.fail(key, f"must be one of {list(allowed)}, got {v!r}")
+        return v
+
+    def string(self, key, default=None):
+        v = self.table.get(key, default)
+        if v is not None and not isinstance(v, str):
+            self.fail(key, f"must be a string, got {v!r}")
+        return v
+
+    def vector(self, key, n, default=None, *, nonzero=False):
+        if key not in self.table:
+            return default
+        v = self.table[key]
+        if (not isinstance(v, list) or len(v) != n or
+                any(isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x)
+                    for x in v)):
+            self.fail(key, f"must be a list of {n} finite numbers, got {v!r}")
+        if nonzero and not any(v):
+            self.fail(key, "must not be the zero vector")
+        return tuple(float(x) for x in v)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: plain values only (build objects with :mod:`.simulate`)."""
+
+    name: str
+    description: str
+    body: dict
+    orbit: dict
+    attitude: dict
+    propagation: dict
+    observation: dict
+    source: str = "<dict>"
+    raw: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def digest(self) -> str:
+        """SHA-256 (first 16 hex) of the validated content: identifies the scenario in results."""
+        blob = json.dumps([self.body, self.orbit, self.attitude, self.propagation,
+                           self.observation], sort_keys=True, default=str)
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "description": self.description, "body": self.body,
+                "orbit": self.orbit, "attitude": self.attitude, "propagation": self.propagation,
+                "observation": self.observation, "source": self.source, "digest": self.digest}
+
+    def replace(self, **sections) -> Scenario:
+        """A copy with some fields of some sections replaced, re-validated, e.g.
+        ``s.replace(body={"file": "shape.obj", "shape": "file"})``."""
+        raw = {k: dict(v) for k, v in self.raw.items()}
+        for sec, updates in sections.items():
+            raw.setdefault(sec, {}).update(updates)
+        return parse_scenario(raw, source=self.source, base_dir=None)
+
+
+def parse_scenario(data: dict, *, source: str = "<dict>", base_dir: Path | None = None
+                   ) -> Scenario:
+    """Validate a scenario mapping (as read from TOML) into a :class:`Scenario`."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: a scenario must be a table of sections")
+    unknown = set(data) - set(_SECTIONS)
+    if unknown:
+        raise ScenarioError(f"{source}: unknown section [{sorted(unknown)[0]}]; allowed: "
+                            f"{', '.join(_SECTIONS)}")
+    for sec in _SECTIONS:
+        if not isinstance(data.get(sec, {}), dict):
+            raise ScenarioError(f"{source}: [{sec}] must be a table")
+    s = _Fields("scenario", data.get("scenario", {}), source)
+    b = _Fields("body", data.get("body", {}), source)
+    o = _Fields("orbit", data.get("orbit", {}), source)
+    a = _Fields("attitude", data.get("attitude", {}), source)
+    p = _Fields("propagation", data.get("propagation", {}), source)
+    ob = _Fields("observation", data.get("observation", {}), source)
+
+    name = s.string("name") or (Path(source).stem if source != "<dict>" else "scenario")
+    body = {"shape": b.choice("shape", SHAPES, "apophis-like"),
+            "density": b.choice("density", DENSITIES, "uniform"),
+            "total_mass": b.number("total_mass", 4.6e10, positive=True),
+            "n_points": b.integer("n_points", None, lo=1000, hi=10_000_000),
+            "spacing": b.number("spacing", None, positive=True),
+            "scale_to": b.number("scale_to", None, positive=True),
+            "reference": b.string("reference", "vertex-mean"),
+            "units": b.string("units", "m")}
+    if body["n_points"] is not None and body["spacing"] is not None:
+        b.fail("spacing", "cannot be given together with `body.n_points`")
+    if body["n_points"] is None and body["spacing"] is None:
+        body["n_points"] = 20_000
+    dp = data.get("body", {}).get("density_params", {})
+    if not isinstance(dp, dict):
+        b.fail("density_params", f"must be a table, got {dp!r}")
+    body["density_params"] = dict(dp)
+    if body["shape"] == "ellipsoid":
+        body["semi_axes"] = b.vector("semi_axes", 3, (120.0, 250.0, 170.0))
+        if min(body["semi_axes"]) <= 0:
+            b.fail("semi_axes", f"must all be > 0, got {list(body['semi_axes'])}")
+    if body["shape"] == "file":
+        path = b.string("file")
+        if not path:
+            b.fail("file", "is required when `body.shape` = 'file'")
+        p_ = Path(path).expanduser()
+        if base_dir is not None and not p_.is_absolute():
+            p_ = base_dir / p_
+        body["file"] = str(p_)
+
+    orbit = {"gm": o.number("gm", 3.986004418e14, positive=True)}
+    if "r_c" in o.table or "v_c" in o.table:
+        orbit["r_c"] = o.vector("r_c", 3, nonzero=True)
+        orbit["v_c"] = o.vector("v_c", 3)
+        if orbit["r_c"] is None or orbit["v_c"] is None:
+            o.fail("v_c" if orbit["v_c"] is None else "r_c",
+                   "is required when the initial state is given as vectors")
+    else:
+        orbit["distance"] = o.number("distance", 5.2504e8, positive=True)
+        orbit["speed"] = o.number("speed", 5029.0, positive=True)
+        orbit["perigee"] = o.number("perigee", 3.8e7, positive=True)
+        if orbit["perigee"] >= orbit["distance"]:
+            o.fail("perigee", f"({orbit['perigee']} m) must be below `orbit.distance` "
+                   f"({orbit['distance']} m)")
+
+    attitude = {"q0": a.vector("q0", 4, (1.0, 0.0, 0.0, 0.0), nonzero=True),
+                "spin_rate": a.number("spin_rate", 5.82e-5, nonneg=True),
+                "spin_axis": a.vector("spin_axis", 3, (0.2, 0.1, 1.0), nonzero=True)}
+
+    integ = p.choice("integrator", INTEGRATORS, "rk4")
+    prop = {"duration": p.number("duration", 1.0e5, positive=True), "integrator": integ,
+            "dt": p.number("dt", 5.0, positive=True), "rtol": p.number("rtol", 1e-13,
+                                                                         positive=True),
+            "gravity": p.choice("gravity", GRAVITIES, "mass-moments"),
+            "degree": p.integer("degree", 4, lo=0, hi=4),
+            "translation": p.choice("translation", TRANSLATIONS, "coupled")}
+    prop["output_step"] = p.number("output_step", prop["dt"] if integ == "rk4" else 5.0,
+                                   positive=True)
+    if integ == "rk4":
+        ratio = prop["output_step"] / prop["dt"]
+        if abs(ratio - round(ratio)) > 1e-9 * ratio:
+            p.fail("output_step", f"({prop['output_step']} s) must be a whole multiple of "
+                   f"`propagation.dt` ({prop['dt']} s)")
+    if not 2.3e-16 <= prop["rtol"] < 1:
+        p.fail("rtol", f"must be in [2.3e-16, 1), got {prop['rtol']}")
+
+    obs = {"cadence": ob.number("cadence", prop["output_step"], positive=True),
+           "window": ob.vector("window", 2, (0.0, prop["duration"])),
+           "seed": ob.integer("seed", 0, lo=0)}
+    noise = data.get("observation", {}).get("noise", "none")
+    if isinstance(noise, str):
+        ob.choice("noise", NOISES, "none")
+    elif isinstance(noise, dict):
+        allowed = {"position", "velocity", "attitude", "angular_velocity", "kind"}
+        bad = set(noise) - allowed
+        if bad:
+            ob.fail("noise", f"has unknown key {sorted(bad)[0]!r}; allowed: {sorted(allowed)}")
+        if noise.get("kind", "relative") not in ("relative", "absolute"):
+            ob.fail("noise", "kind must be 'relative' or 'absolute'")
+        for k in allowed - {"kind"}:
+            v = noise.get(k, 0.0)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                    math.isfinite(v) and v >= 0):
+                ob.fail("noise", f"{k} must be a finite number >= 0, got {v!r}")
+        noise = dict(noise)
+    else:
+        ob.fail("noise", f"must be one of {list(NOISES)} or a table of levels, got {noise!r}")
+    obs["noise"] = noise
+    w0, w1 = obs["window"]
+    if not 0 <= w0 < w1 <= prop["duration"] + 1e-9:
+        ob.fail("window", f"must satisfy 0 <= start < end <= propagation.duration "
+                f"({prop['duration']} s), got {[w0, w1]}")
+    ratio = obs["cadence"] / prop["output_step"]
+    if abs(ratio - round(ratio)) > 1e-9 * max(ratio, 1.0) or round(ratio) < 1:
+        ob.fail("cadence", f"({obs['cadence']} s) must be a whole multiple of "
+                f"`propagation.output_step` ({prop['output_step']} s)")
+    return Scenario(name=name, description=s.string("description", "") or "", body=body,
+                    orbit=orbit, attitude=attitude, propagation=prop, observation=obs,
+                    source=source, raw={k: dict(v) for k, v in data.items()})
+
+
+def load_scenario(path_or_name: str | Path) -> Scenario:
+    """Load a scenario from a TOML file, or a built-in one by name (see :func:`list_scenarios`)."""
+    from . import BUILTIN_DIR
+
+    p = Path(path_or_name)
+    if not p.suffix and not p.exists():
+        p = BUILTIN_DIR / f"{path_or_name}.toml"
+        if not p.exists():
+            raise ScenarioError(f"no built-in scenario {str(path_or_name)!r}; available: "
+                                f"{', '.join(list_scenarios())}")
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise ScenarioError(f"{p}: cannot read scenario file ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{p}: not valid TOML ({exc})") from None
+    return parse_scenario(data, source=str(p), base_dir=p.parent)
+
+
+def list_scenarios() -> list[str]:
+    """Names of the built-in scenarios."""
+    from . import BUILTIN_DIR
+
+    return sorted(f.stem for f in BUILTIN_DIR.glob("*.toml"))

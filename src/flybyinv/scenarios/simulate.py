@@ -1,0 +1,140 @@
+"""From a :class:`Scenario` to a body, a trajectory and observations (the forward pipeline)."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..body import (Ellipsoid, MassModel, apophis_like, build_body, density_from_name,
+                    load_shape, scale_to_extent)
+from ..dynamics import (DOP853, RK4, InitialState, Trajectory, flyby_initial_orbit,
+                        gravity_from_name, propagate, time_of_perigee)
+from ..observe import NoiseModel, Observations, observe, write_observations, write_trajectory
+from .schema import Scenario
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """Everything a forward run produced: the scenario, the true body, trajectory, observations."""
+
+    scenario: Scenario
+    body: MassModel
+    trajectory: Trajectory
+    observations: Observations
+
+    def truth(self) -> dict:
+        """The body's true mass properties and the run's provenance (``truth.json``)."""
+        tp = time_of_perigee(np.array(self.trajectory.r_c[0]), np.array(self.trajectory.v_c[0]),
+                             self.scenario.orbit["gm"])
+        return {"scenario": self.scenario.to_dict(), "flybyinv_version": __version__,
+                "body": self.body.to_dict(),
+                "perigee": {"time_s": float(tp),
+                            "distance_m": float(self.trajectory.distance.min())},
+                "trajectory_meta": self.trajectory.meta}
+
+
+def build_shape(scenario: Scenario):
+    """The scenario's shape in B (m)."""
+    b = scenario.body
+    if b["shape"] == "ellipsoid":
+        shape = Ellipsoid(*b["semi_axes"])
+    elif b["shape"] == "apophis-like":
+        shape = apophis_like()
+    else:
+        shape = load_shape(b["file"], units=b["units"], reference=b["reference"])
+    if b["scale_to"] is not None:
+        shape = scale_to_extent(shape, b["scale_to"])
+    return shape
+
+
+def build_scenario_body(scenario: Scenario) -> MassModel:
+    """The scenario's :class:`MassModel` (shape × density, normalised to the total mass)."""
+    b = scenario.body
+    density = density_from_name(b["density"], **b["density_params"])
+    return build_body(build_shape(scenario), density, n_points=b["n_points"],
+                      spacing=b["spacing"], total_mass=b["total_mass"],
+                      name=f"{scenario.name}")
+
+
+def initial_state(scenario: Scenario) -> InitialState:
+    """Initial centre-of-mass state (paper frame) and attitude of the scenario."""
+    o, a = scenario.orbit, scenario.attitude
+    if "r_c" in o:
+        r_c, v_c = np.array(o["r_c"]), np.array(o["v_c"])
+    else:
+        r_c, v_c = flyby_initial_orbit(o["distance"], o["speed"], o["perigee"], o["gm"])
+    axis = np.array(a["spin_axis"]) / np.linalg.norm(a["spin_axis"])
+    return InitialState(r_c, v_c, np.array(a["q0"]), a["spin_rate"] * axis)
+
+
+def noise_model(scenario: Scenario) -> NoiseModel:
+    noise = scenario.observation["noise"]
+    if noise == "none":
+        return NoiseModel.none()
+    if noise == "paper-baseline":
+        return NoiseModel.paper_baseline()
+    return NoiseModel(**noise)
+
+
+def simulate(scenario: Scenario, out_dir: str | Path | None = None, *, body: MassModel | None = None,
+             progress: bool = False) -> Simulation:
+    """Build the body, propagate the flyby and observe it; optionally write the files.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        From :func:`~flybyinv.scenarios.load_scenario`.
+    out_dir : path, optional
+        If given, writes ``trajectory.ecsv``, ``observations.ecsv`` and ``truth.json`` there.
+    body : MassModel, optional
+        Use this body instead of building the scenario's (saves time when reusing one).
+    progress : bool
+        Progress bar during propagation.
+    """
+    body = build_scenario_body(scenario) if body is None else body
+    p = scenario.propagation
+    integrator = RK4(p["dt"]) if p["integrator"] == "rk4" else DOP853(rtol=p["rtol"])
+    t0 = time.perf_counter()
+    traj = propagate(body, initial_state(scenario), p["duration"],
+                     gravity=gravity_from_name(p["gravity"], p["degree"]),
+                     translation=p["translation"], integrator=integrator,
+                     output_step=p["output_step"], gm=scenario.orbit["gm"],
+                     progress="propagating" if progress else False)
+    o = scenario.observation
+    obs = observe(traj, body.com_offset, cadence=o["cadence"], window=o["window"],
+                  noise=noise_model(scenario), rng=o["seed"],
+                  meta={"scenario": scenario.name, "scenario_digest": scenario.digest,
+                        "gm": scenario.orbit["gm"]})
+    sim = Simulation(scenario, body, traj, obs)
+    if out_dir is not None:
+        write_simulation(sim, out_dir)
+    sim.trajectory.meta.setdefault("simulate_wall_time_s", time.perf_counter() - t0)
+    return sim
+
+
+def write_simulation(sim: Simulation, out_dir: str | Path) -> dict:
+    """Write ``trajectory.ecsv``, ``observations.ecsv`` and ``truth.json``; return the paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"trajectory": out / "trajectory.ecsv", "observations": out / "observations.ecsv",
+             "truth": out / "truth.json"}
+    write_trajectory(sim.trajectory, paths["trajectory"])
+    write_observations(sim.observations, paths["observations"])
+    tmp = paths["truth"].with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(sim.truth(), indent=2, default=_jsonable))
+    os.replace(tmp, paths["truth"])
+    return paths
+
+
+def _jsonable(x):
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    return str(x)

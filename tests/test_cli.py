@@ -1,0 +1,54 @@
+"""CLI: exit codes, error text and files written (the science is tested elsewhere)."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from flybyinv.cli import main
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+
+
+def test_scenarios_lists_builtins(capsys):
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    assert "paper-ellipsoid-uniform" in out and "paper-apophis-rubble-pile" in out
+
+
+def test_body_json_for_scripts(capsys):
+    assert main(["body", "ellipsoid:120,250,170", "--n-points", "3000", "--json"]) == 0
+    props = json.loads(capsys.readouterr().out)
+    assert props["n_points"] > 2000 and props["total_mass_kg"] == pytest.approx(4.6e10)
+    assert set(props["normalised_ratios"]) == {"Iyy/Ixx", "Izz/Ixx", "Ixy/Ixx", "Ixz/Ixx",
+                                               "Iyz/Ixx"}
+
+
+def test_body_real_shape_file(capsys):
+    if not DATA.is_dir():
+        pytest.skip("shared data folder not present")
+    assert main(["body", str(DATA / "apophis_radar_v233s7.obj"), "--n-points", "5000"]) == 0
+    assert "Iyy/Ixx" in capsys.readouterr().out
+
+
+def test_errors_are_messages_not_tracebacks(capsys, tmp_path):
+    assert main(["body", str(tmp_path / "missing.obj")]) == 2
+    assert "missing.obj" in capsys.readouterr().err
+    assert main(["body", "ellipsoid:1,2"]) == 2
+    assert "ellipsoid:A,B,C" in capsys.readouterr().err
+    assert main(["body", "apophis-like", "--density", "granite"]) == 2
+    assert "granite" in capsys.readouterr().err
+    assert main(["simulate", "no-such-scenario", "--out", str(tmp_path)]) == 2
+    assert "no built-in scenario" in capsys.readouterr().err
+
+
+def test_simulate_writes_files(tmp_path):
+    toml = tmp_path / "short.toml"
+    toml.write_text('[body]\nshape = "ellipsoid"\nn_points = 2000\n'
+                    '[propagation]\nduration = 200.0\n[observation]\nwindow = [0.0, 200.0]\n')
+    assert main(["simulate", str(toml), "--out", str(tmp_path / "o"), "--quiet",
+                 "--noise", "paper-baseline", "--seed", "3"]) == 0
+    for name in ("trajectory.ecsv", "observations.ecsv", "truth.json"):
+        assert (tmp_path / "o" / name).stat().st_size > 0
+    truth = json.loads((tmp_path / "o" / "truth.json").read_text())
+    assert truth["scenario"]["observation"]["seed"] == 3
