@@ -19,6 +19,21 @@ def normalised_ratios(inertia_tensor: np.ndarray) -> np.ndarray:
     return np.array([I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]) / I[0, 0]
 
 
+ZERO_RATIO = 1e-9
+"""A true ratio below this in magnitude (a symmetric body's off-diagonal, zero to rounding) has no
+meaningful relative error; its error is the absolute error of the ratio, i.e. relative to Ixx."""
+
+
+def ratio_errors(estimate, truth) -> tuple[np.ndarray, np.ndarray]:
+    """Errors of estimated ratios in the paper's form: ``(errors (5,), absolute (5,) bool)``.
+
+    Relative ``(x - t)/|t|``, except absolute ``x - t`` where ``|t| < ZERO_RATIO``."""
+    x = np.asarray(estimate, dtype=np.float64)
+    t = np.asarray(truth, dtype=np.float64)
+    absolute = np.abs(t) < ZERO_RATIO
+    return np.where(absolute, x - t, (x - t) / np.where(absolute, 1.0, np.abs(t))), absolute
+
+
 def inertia_from_ratios(ratios, ixx: float = 1.0) -> np.ndarray:
     """Inertia tensor (3, 3) from the five ratios, scaled so that ``Ixx = ixx``."""
     ryy, rzz, rxy, rxz, ryz = np.asarray(ratios, dtype=np.float64)

@@ -120,7 +120,8 @@ class Scenario:
     def to_dict(self) -> dict:
         return {"name": self.name, "description": self.description, "body": self.body,
                 "orbit": self.orbit, "attitude": self.attitude, "propagation": self.propagation,
-                "observation": self.observation, "source": self.source, "digest": self.digest}
+                "observation": self.observation, "source": self.source, "digest": self.digest,
+                "raw": self.raw}
 
     def replace(self, **sections) -> Scenario:
         """A copy with some fields of some sections replaced, re-validated, e.g.
