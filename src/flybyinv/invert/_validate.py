@@ -1,0 +1,252 @@
+"""Front-end validation of the inversions: one rule per raise, naming the parameter or field.
+
+The engines (``euler_pso.paper_pso``, ``kepler_fit.paper_pso``, later ones of issue 4) trust what
+comes out of here: an :class:`ObservationWindow` of finite, shape-checked arrays with unit
+quaternions, a positive ``gm``, a Generator and its recorded seed, truths of the right shape and
+checked options.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import GM_EARTH
+from ..body.mass_model import MassModel, normalised_ratios
+from ..errors import EstimationError
+from .stencil import ORDERS, check_uniform
+
+_FIELDS = {"t": (-1,), "r_o": (-1, 3), "v_o": (-1, 3), "q": (-1, 4), "omega": (-1, 3)}
+_SIGMAS = ("sigma_r", "sigma_v", "sigma_att", "sigma_omega")
+
+
+@dataclass(frozen=True)
+class ObservationWindow:
+    """The samples inside the window, as plain validated float64 arrays (SI, frames as in
+    :class:`~flybyinv.observe.Observations`); ``q`` is renormalised to unit length."""
+
+    t: np.ndarray
+    r_o: np.ndarray
+    v_o: np.ndarray
+    q: np.ndarray
+    omega: np.ndarray
+    sigma_r: np.ndarray
+    sigma_v: np.ndarray
+    sigma_att: np.ndarray
+    sigma_omega: np.ndarray
+    window: tuple
+
+
+def observation_window(obs, window) -> ObservationWindow:
+    """Check ``obs`` (duck-typed: fields t, r_o, v_o, q, omega, optional sigma_*) and cut
+    ``window = (t_start, t_end)`` (s, inclusive; None = all samples)."""
+    arrays = {}
+    for name, shape in _FIELDS.items():
+        if not hasattr(obs, name):
+            raise EstimationError(f"`obs` has no field `{name}` (expected Observations-like data "
+                                  f"with fields {tuple(_FIELDS)})")
+        try:
+            a = np.asarray(getattr(obs, name), dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise EstimationError(f"`obs.{name}` is not a float array: {exc}") from None
+        n = arrays["t"].shape[0] if arrays else -1
+        want = tuple(n if s == -1 else s for s in shape)
+        if a.ndim != len(shape) or any(w != -1 and w != s for w, s in zip(want, a.shape)):
+            raise EstimationError(f"`obs.{name}` must have shape {want}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise EstimationError(f"`obs.{name}` contains {np.count_nonzero(~np.isfinite(a))} "
+                                  "non-finite value(s) (NaN or inf)")
+        arrays[name] = a
+    t = arrays["t"]
+    n = t.shape[0]
+    for name in _SIGMAS:
+        value = getattr(obs, name, None)
+        a = np.zeros((n, 3)) if value is None else np.asarray(value, dtype=np.float64)
+        if a.shape != (n, 3) or not np.all(np.isfinite(a)) or np.any(a < 0):
+            raise EstimationError(f"`obs.{name}` must be a finite, non-negative ({n}, 3) array")
+        arrays[name] = a
+    if n < 2:
+        raise EstimationError(f"`obs.t` must hold at least 2 samples, got {n}")
+    if not np.all(np.diff(t) > 0):
+        raise EstimationError("`obs.t` must be strictly increasing")
+    qn = np.linalg.norm(arrays["q"], axis=1)
+    if np.any(qn == 0):
+        raise EstimationError("`obs.q` holds a zero quaternion")
+    arrays["q"] = arrays["q"] / qn[:, None]
+    if window is None:
+        lo, hi = float(t[0]), float(t[-1])
+    else:
+        try:
+            lo, hi = (float(v) for v in window)
+        except (TypeError, ValueError):
+            raise EstimationError(f"`window` must be (t_start, t_end) in s, got "
+                                  f"{window!r}") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
+            raise EstimationError(f"`window` must be finite with t_end > t_start, got {window!r}")
+        tol = 1e-9 * max(1.0, float(t[-1] - t[0]))
+        if lo < t[0] - tol or hi > t[-1] + tol:
+            raise EstimationError(f"`window` ({lo:g}, {hi:g}) s lies outside the data "
+                                  f"[{t[0]:g}, {t[-1]:g}] s")
+    keep = (t >= lo) & (t <= hi)
+    if np.count_nonzero(keep) < 2:
+        raise EstimationError(f"`window` ({lo:g}, {hi:g}) s holds fewer than 2 samples")
+    cut = {k: np.ascontiguousarray(v[keep]) for k, v in arrays.items()}
+    return ObservationWindow(**cut, window=(lo, hi))
+
+
+def check_stencil(win: ObservationWindow, order) -> int:
+    """The window must be uniformly sampled and long enough for the stencil of ``order``."""
+    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order not in ORDERS:
+        raise EstimationError(f"`order` must be one of {ORDERS}, got {order!r}")
+    need = int(order) + 2  # order + 1 points, and at least 2 derivatives for 5 unknowns
+    if win.t.size < need:
+        raise EstimationError(f"`window` holds {win.t.size} samples; the {order + 1}-point "
+                              f"stencil (order={order}) drops {order // 2} at each end and the "
+                              f"inversion needs at least 2 left, so at least {need} samples")
+    check_uniform(win.t)
+    return int(order)
+
+
+def resolve_gm(gm, obs) -> tuple[float, str]:
+    """``gm`` argument, else ``obs.meta['gm']``, else Earth's GM; finite and > 0."""
+    source = "argument"
+    if gm is None:
+        meta = getattr(obs, "meta", None) or {}
+        gm, source = (meta["gm"], "obs.meta") if meta.get("gm") is not None else (GM_EARTH,
+                                                                                  "default")
+    try:
+        gm = float(gm)
+    except (TypeError, ValueError):
+        raise EstimationError(f"`gm` must be a number (m^3/s^2), got {gm!r}") from None
+    if not (math.isfinite(gm) and gm > 0):
+        raise EstimationError(f"`gm` must be finite and > 0 (m^3/s^2), got {gm}")
+    return gm, source
+
+
+def normalise_rng(rng):
+    """``(Generator, seed)``: an int seed is recorded; None draws a fresh recorded seed; a
+    Generator is used as is (seed None)."""
+    if isinstance(rng, np.random.Generator):
+        return rng, None
+    if rng is None:
+        seed = int(np.random.SeedSequence().entropy)
+        return np.random.default_rng(seed), seed
+    if isinstance(rng, bool) or not isinstance(rng, (int, np.integer)) or rng < 0:
+        raise EstimationError(f"`rng` must be a numpy Generator, an int seed >= 0 or None, "
+                              f"got {rng!r}")
+    return np.random.default_rng(int(rng)), int(rng)
+
+
+def inertia_truth(truth):
+    """(5,) ratios from a MassModel, a (3, 3) tensor or (5,) ratios; None stays None."""
+    if truth is None:
+        return None
+    if isinstance(truth, MassModel):
+        return np.array(truth.normalised_ratios)
+    a = np.asarray(truth, dtype=np.float64)
+    if a.shape == (3, 3):
+        a = normalised_ratios(a)
+    if a.shape != (5,) or not np.all(np.isfinite(a)):
+        raise EstimationError(f"`truth` must be a MassModel, a (3, 3) inertia tensor or the five "
+                              f"ratios (5,), finite; got shape {a.shape}")
+    return a
+
+
+def com_truth(truth):
+    """(3,) offset (m, B) from a MassModel or a vector; None stays None."""
+    if truth is None:
+        return None
+    a = np.asarray(truth.com_offset if isinstance(truth, MassModel) else truth, dtype=np.float64)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise EstimationError(f"`truth` must be a MassModel or a finite (3,) offset in B (m), "
+                              f"got shape {a.shape}")
+    return a
+
+
+def com_bounds(bounds) -> np.ndarray:
+    """(3, 2) box in B (m): a MassModel's point bounding box or ``[[lo, hi]] * 3``."""
+    if bounds is None:
+        raise EstimationError("`bounds` is required: a MassModel (its bounding box) or a (3, 2) "
+                              "array [[lo, hi], ...] in B (m)")
+    if isinstance(bounds, MassModel):
+        p = np.asarray(bounds.points)
+        return np.stack([p.min(axis=0), p.max(axis=0)], axis=1)
+    b = np.asarray(bounds, dtype=np.float64)
+    if b.shape != (3, 2) or not np.all(np.isfinite(b)) or not np.all(b[:, 1] > b[:, 0]):
+        raise EstimationError(f"`bounds` must be a finite (3, 2) array with hi > lo (m), got "
+                              f"{b.tolist() if b.size <= 12 else b.shape}")
+    return b
+
+
+def check_options(engine, options: dict, method: str, reserved=()) -> None:
+    """Every key of ``options`` must be a keyword of ``engine`` (not a front-end one)."""
+    params = inspect.signature(engine).parameters
+    allowed = sorted(k for k, p in params.items()
+                     if p.kind == p.KEYWORD_ONLY and k not in reserved)
+    for key in options:
+        if key not in allowed:
+            raise EstimationError(f"unknown option `{key}` for method={method!r}; allowed: "
+                                  f"{allowed}")
+
+
+def _positive_int(name, value, minimum):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise EstimationError(f"`{name}` must be an integer >= {minimum}, got {value!r}")
+
+
+def _nonneg(name, value):
+    if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value >= 0):
+        raise EstimationError(f"`{name}` must be a finite number >= 0, got {value!r}")
+
+
+def pso_options(options: dict) -> None:
+    """Shared PSO settings (paper Sec. 2.5)."""
+    _positive_int("n_particles", options.get("n_particles", 50), 2)
+    _positive_int("max_iter", options.get("max_iter", 2000), 1)
+    _positive_int("patience", options.get("patience", 100), 1)
+    for name in ("w_start", "w_end", "c1", "c2", "ftol", "xtol", "std_max_frac"):
+        if name in options:
+            _nonneg(name, options[name])
+    if options.get("r_mode", "particle") not in ("particle", "dimension"):
+        raise EstimationError(f"`r_mode` must be 'particle' or 'dimension', got "
+                              f"{options['r_mode']!r}")
+    if "v_max_frac" in options and not (options["v_max_frac"] > 0):
+        raise EstimationError(f"`v_max_frac` must be > 0, got {options['v_max_frac']!r}")
+
+
+def paper_pso_inertia_options(options: dict, truth) -> None:
+    """Options of ``invert_inertia(method="paper-pso")``."""
+    pso_options(options)
+    start = options.get("start", "prior-box")
+    if start not in ("prior-box", "truth-centred"):
+        raise EstimationError(f"`start` must be 'prior-box' or 'truth-centred', got {start!r}")
+    if start == "truth-centred" and truth is None:
+        raise EstimationError("`start='truth-centred'` (the paper's start) requires `truth=`")
+    db = options.get("diag_bounds", (1.0 / 3.0, 3.0))
+    try:
+        lo, hi = (float(v) for v in db)
+    except (TypeError, ValueError):
+        lo = hi = math.nan
+    if not (0 < lo < hi and math.isfinite(hi)):
+        raise EstimationError(f"`diag_bounds` must be (lo, hi) with 0 < lo < hi, got {db!r}")
+    ob = options.get("offdiag_bound", 0.5)
+    if not (isinstance(ob, (int, float, np.floating)) and 0 < ob < 1):
+        raise EstimationError(f"`offdiag_bound` must be in (0, 1) (|I_ij| < Ixx for a physical "
+                              f"body), got {ob!r}")
+    for name in ("truth_sigma_rel", "truth_sigma_abs", "snr_min"):
+        if name in options:
+            _nonneg(name, options[name])
+    c = options.get("com_offset")
+    if c is not None and (np.shape(c) != (3,) or not np.all(np.isfinite(c))):
+        raise EstimationError(f"`com_offset` must be a finite (3,) vector in B (m), got {c!r}")
+
+
+def paper_pso_com_options(options: dict, truth) -> None:
+    """Options of ``invert_com_offset(method="paper-pso")``."""
+    pso_options(options)
+    x0 = options.get("x0")
+    if x0 is not None and np.shape(x0) != (options.get("n_particles", 50), 3):
+        raise EstimationError(f"`x0` must have shape (n_particles, 3), got {np.shape(x0)}")

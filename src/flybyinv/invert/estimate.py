@@ -1,0 +1,220 @@
+"""Result types of the inverse problems: one frozen dataclass and one status table per family.
+
+``InertiaEstimate``: the five normalised inertia ratios ``Iyy/Ixx, Izz/Ixx, Ixy/Ixx, Ixz/Ixx,
+Iyz/Ixx`` (paper Sec. 2.4.1; dimensionless, body frame B). ``ComOffsetEstimate``: the centre-of-
+mass offset ``rho_c`` from the reference point, in B (m) (paper Sec. 2.4.2). ``success`` is
+``status > 0``; negative codes mean "do not trust the number" and come with an
+:class:`~flybyinv.errors.ObservabilityWarning`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._values import frozen_array
+from ..body.mass_model import RATIO_NAMES
+
+INERTIA_STATUS = {
+    1: "converged: relative improvement of the global best below `ftol` for `patience` iterations",
+    2: "converged: swarm diameter below `xtol` (relative to the box width)",
+    3: "maximum number of iterations reached (the paper's stop)",
+    -1: "not observable: the observed angular acceleration is below the noise/rounding floor "
+        "(no measurable dynamical response, e.g. an isotropic body or a principal-axis spin "
+        "far from Earth)",
+    -2: "not observable: the Euler residual is ill-conditioned in the ratios (predicted "
+        "1-sigma wider than `std_max_frac` of the search box)",
+}
+"""Status -> message of :class:`InertiaEstimate`."""
+
+COM_STATUS = {
+    1: "converged: relative improvement of the global best below `ftol` for `patience` iterations",
+    2: "converged: swarm diameter below `xtol` (relative to the box width)",
+    3: "maximum number of iterations reached (the paper's stop)",
+    -2: "not observable: the Kepler-fit residual is insensitive to the offset in some direction "
+        "(predicted 1-sigma wider than `std_max_frac` of the bounding box)",
+}
+"""Status -> message of :class:`ComOffsetEstimate`."""
+
+
+def _jsonable(value):
+    """Plain-Python, JSON-ready copy: arrays -> lists, non-finite floats -> None."""
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def _optional(name, value, shape):
+    return None if value is None else frozen_array(name, value, shape, finite=False)
+
+
+@dataclass(frozen=True, slots=True)
+class _Common:
+    fitness: float
+    nit: int
+    nfev: int
+    wall_time: float
+    method: str
+    seed: int | None
+    status: int
+    message: str
+    history_x: np.ndarray
+    history_f: np.ndarray
+    covariance: np.ndarray | None = None
+    covariance_reason: str = ""
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        """True when ``status > 0`` (an answer the estimator stands behind)."""
+        return self.status > 0
+
+
+def _freeze_common(obj, dim):
+    set_ = object.__setattr__
+    set_(obj, "history_x", frozen_array("history_x", obj.history_x, (-1, dim), finite=False))
+    set_(obj, "history_f", frozen_array("history_f", obj.history_f, (-1,), finite=False))
+    set_(obj, "covariance", _optional("covariance", obj.covariance, (dim, dim)))
+    set_(obj, "meta", dict(obj.meta))
+
+
+def _common_dict(obj) -> dict:
+    return {
+        "fitness": obj.fitness, "nit": obj.nit, "nfev": obj.nfev, "wall_time_s": obj.wall_time,
+        "method": obj.method, "seed": obj.seed, "status": obj.status, "message": obj.message,
+        "success": obj.success, "covariance": obj.covariance,
+        "covariance_reason": obj.covariance_reason, "history_f": obj.history_f,
+        "meta": obj.meta,
+    }
+
+
+@dataclass(frozen=True, slots=True)
+class InertiaEstimate(_Common):
+    """Normalised inertia tensor from the Euler residual (paper Sec. 2.4.1).
+
+    Attributes
+    ----------
+    x : ndarray, shape (5,)
+        Ratios ``[Iyy, Izz, Ixy, Ixz, Iyz] / Ixx`` about the centre of mass in B axes
+        (:data:`~flybyinv.body.mass_model.RATIO_NAMES`).
+    names : tuple of str
+        ``RATIO_NAMES``.
+    truth : ndarray, shape (5,) or None
+        True ratios when known (synthetic data).
+    errors : ndarray, shape (5,) or None
+        Relative errors ``(x - truth) / |truth|``, absolute ``x - truth`` where
+        ``|truth| < ZERO_RATIO`` (:func:`~flybyinv.body.mass_model.ratio_errors`; which ones in
+        ``meta['errors_absolute']``).
+    covariance : ndarray, shape (5, 5) or None
+        Formal covariance of ``x``; None with ``covariance_reason`` saying why.
+    fitness : float
+        Euler-residual sum of squares at ``x`` (rad^2/s^4 for the tensor normalised to Ixx = 1).
+    nit, nfev : int
+        PSO iterations and particle evaluations.
+    wall_time : float
+        Seconds for the whole estimate (preparation, optimiser, checks).
+    method : str
+        Estimator name (``"paper-pso"``, ``"paper-pso+polish"``).
+    seed : int or None
+        Seed of the random stream (None when a Generator was passed).
+    status : int
+        Key of :data:`INERTIA_STATUS`; ``message`` its text.
+    history_x, history_f : ndarray, shapes (nit+1, 5) and (nit+1,)
+        Global best at every iteration (the paper's Figs. 2, 4, 8).
+    meta : dict
+        Window, samples used, stencil order, GM, search box, diagnostics.
+    """
+
+    x: np.ndarray = None
+    names: tuple = RATIO_NAMES
+    truth: np.ndarray | None = None
+    errors: np.ndarray | None = None
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "x", frozen_array("x", self.x, (5,), finite=False))
+        set_(self, "truth", _optional("truth", self.truth, (5,)))
+        set_(self, "errors", _optional("errors", self.errors, (5,)))
+        set_(self, "names", tuple(self.names))
+        _freeze_common(self, 5)
+
+    @property
+    def inertia_tensor(self) -> np.ndarray:
+        """The estimated tensor (3, 3) normalised to ``Ixx = 1`` (B axes)."""
+        from ..body.mass_model import inertia_from_ratios
+        return inertia_from_ratios(self.x)
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (lists, plain floats; NaN/inf as None)."""
+        return _jsonable({"family": "inertia", "names": list(self.names), "x": self.x,
+                          "truth": self.truth, "errors": self.errors, **_common_dict(self),
+                          "history_x": self.history_x})
+
+
+@dataclass(frozen=True, slots=True)
+class ComOffsetEstimate(_Common):
+    """Centre-of-mass offset from the Kepler fit (paper Sec. 2.4.2).
+
+    Attributes
+    ----------
+    x : ndarray, shape (3,)
+        Offset ``rho_c`` of the centre of mass from the reference point, in B (m).
+    names : tuple of str
+        ``("rho_x", "rho_y", "rho_z")``.
+    truth : ndarray, shape (3,) or None
+        True offset (m) when known.
+    errors : ndarray, shape (3,) or None
+        Absolute errors ``x - truth`` (m).
+    fitness : float
+        ``J`` of Eq. 16 at ``x`` (m^2).
+
+    The other fields are as in :class:`InertiaEstimate`; ``status`` keys :data:`COM_STATUS`.
+    """
+
+    x: np.ndarray = None
+    names: tuple = ("rho_x", "rho_y", "rho_z")
+    truth: np.ndarray | None = None
+    errors: np.ndarray | None = None
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "x", frozen_array("x", self.x, (3,), finite=False))
+        set_(self, "truth", _optional("truth", self.truth, (3,)))
+        set_(self, "errors", _optional("errors", self.errors, (3,)))
+        set_(self, "names", tuple(self.names))
+        _freeze_common(self, 3)
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (lists, plain floats; NaN/inf as None)."""
+        return _jsonable({"family": "com_offset", "names": list(self.names), "units": "m",
+                          "x": self.x, "truth": self.truth, "errors": self.errors,
+                          **_common_dict(self), "history_x": self.history_x})
+
+
+@dataclass(frozen=True, slots=True)
+class InversionResult:
+    """Both estimates of :func:`flybyinv.invert.invert` (inertia first, then the offset, as in
+    the paper's Sec. 2.5)."""
+
+    inertia: InertiaEstimate
+    com_offset: ComOffsetEstimate
+
+    @property
+    def success(self) -> bool:
+        return self.inertia.success and self.com_offset.success
+
+    def to_dict(self) -> dict:
+        return {"inertia": self.inertia.to_dict(), "com_offset": self.com_offset.to_dict()}

@@ -1,0 +1,263 @@
+"""The paper's inertia inversion: Euler-equation residual (Sec. 2.4.1, Eq. 12) minimised by PSO.
+
+Fitness. For the trial tensor ``I(theta)`` built from the five ratios with ``Ixx = 1``
+(:func:`~flybyinv.body.mass_model.inertia_from_ratios`), the residual at each sample is
+``e_k = I omega_dot_k + omega_k × I omega_k - tau_k(I)`` (Eq. 7; the paper's Eq. 12 drops the
+``I`` in front of ``omega_dot``, a typo) with the gravity-gradient torque in its general vector
+form ``tau = 3 GM / |r|^5 (r_B × I r_B)``, ``r_B = R^T r`` (design.md; the paper's Eqs. 9–11 are
+its principal-axis components). Eq. 12 is written as a norm; here the fitness is the sum of the
+squared norms over the window, ``F(theta) = sum_k |e_k|^2``.
+
+``r`` is the observed reference-point position ``r_o``: the unknown offset of the centre of mass
+(~20 m at 4e7 m, i.e. ~5e-7 of the distance) is a small model error, removed when the offset is
+known (``com_offset``: ``r_B = R^T r_o + c``).
+
+Precomputation. ``e_k`` is linear in the six inertia components, ``e = A p`` with ``p = [theta, 1]``
+(columns reordered so that ``Ixx`` is last). The QR factorisation ``[A_theta, A_xx] = Q R``
+(blockwise, so memory stays bounded) gives ``F(theta) = |R [theta; 1]|^2`` exactly: a 6×6 product
+per particle whatever the number of samples, and — unlike the Gram form
+``p^T (A^T A) p`` — no cancellation near the minimum: ``R[:5] [theta; 1] = R_theta (theta -
+theta_ls)`` is resolved down to ``|theta - theta_ls| ~ eps`` instead of ``~sqrt(eps)``.
+``R[5, 5]^2`` is the smallest attainable residual.
+
+Search space. Default: a physical prior box (``start="prior-box"``), diagonal ratios in
+``diag_bounds = (1/3, 3)`` (the paper's ellipsoid has x as its *largest*-inertia axis, Iyy/Ixx =
+0.47; for bodies known to have x as the minimum-inertia axis, as the paper's Apophis, (1, 3)
+is the tighter box), products ``|I_ij / Ixx| <= offdiag_bound = 0.5``; particles whose tensor is
+not physical are rejected (fitness +inf): the mass second-moment matrix
+``J = tr(I)/2 E - I = sum m d d^T`` must be positive definite, which is the same as positive
+principal moments obeying the triangle inequality ``A + B > C``. ``start="truth-centred"``
+reproduces the paper's start (particles uniform within a 68 % interval around the truth: the
+truth ± ``truth_sigma_rel |truth| + truth_sigma_abs``).
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+
+import numpy as np
+from scipy.linalg import solve_triangular
+
+from ..body.mass_model import RATIO_NAMES, ratio_errors
+from ..core.invert.euler import euler_design_matrix, euler_fitness_naive
+from ..core.rotation import quats_to_matrices
+from ..errors import ObservabilityWarning
+from .estimate import INERTIA_STATUS, InertiaEstimate
+from .pso import pso_minimize
+from .stencil import central_derivative, noise_gain
+
+_COLUMNS = (1, 2, 3, 4, 5, 0)  # design-matrix columns [Iyy, Izz, Ixy, Ixz, Iyz, Ixx]
+_QR_BLOCK = 20000  # samples per block of the incremental QR
+
+
+class EulerResidual:
+    """Precomputed Euler-residual fitness ``F(theta) = |R [theta; 1]|^2`` (O(1) per particle).
+
+    Holds only the 6×6 triangular factor ``r_factor`` (and scalars): no per-sample arrays.
+
+    Parameters
+    ----------
+    omega, omega_dot, r_b : ndarray, shape (n, 3)
+        Angular velocity (rad/s), angular acceleration (rad/s^2) in B, Earth -> body vector in B
+        (m), at the same samples.
+    gm : float
+        Earth's GM (m^3/s^2).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> w, wd, r = rng.normal(size=(3, 100, 3)) * [[1e-4], [1e-9], [4e7]]
+    >>> fit = EulerResidual(w, wd, r, 3.986e14)
+    >>> fit.r_factor.shape, fit(np.ones((7, 5))).shape
+    ((6, 6), (7,))
+    """
+
+    def __init__(self, omega, omega_dot, r_b, gm):
+        n = omega.shape[0]
+        R = np.zeros((0, 6))
+        for lo in range(0, n, _QR_BLOCK):
+            A = euler_design_matrix(omega[lo:lo + _QR_BLOCK], omega_dot[lo:lo + _QR_BLOCK],
+                                    r_b[lo:lo + _QR_BLOCK], float(gm))
+            M = A.reshape(-1, 6)[:, _COLUMNS]
+            R = np.linalg.qr(np.vstack([R, M]), mode="r")
+        if R.shape[0] < 6:  # fewer than 6 equations: pad (the problem is then underdetermined)
+            R = np.vstack([R, np.zeros((6 - R.shape[0], 6))])
+        self.r_factor = R
+        self.n_samples = int(n)
+        self.n_equations = 3 * int(n)
+
+    def __call__(self, X) -> np.ndarray:
+        """Fitness of each row of ``X`` (m, 5), rad^2/s^4."""
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        Y = X @ self.r_factor[:, :5].T + self.r_factor[:, 5]
+        return np.einsum("ij,ij->i", Y, Y)
+
+    @property
+    def residual_floor(self) -> float:
+        """Smallest ``F`` over all theta (unconstrained), ``R[5, 5]^2``."""
+        return float(self.r_factor[5, 5] ** 2)
+
+    def least_squares(self) -> np.ndarray:
+        """Unconstrained minimiser ``theta_ls = -R_theta^{-1} R[:5, 5]`` (5,)."""
+        return solve_triangular(self.r_factor[:5, :5], -self.r_factor[:5, 5])
+
+    def column_scaled_condition(self) -> float:
+        """2-norm condition number of ``R_theta`` with unit-norm columns."""
+        Rt = self.r_factor[:5, :5]
+        norms = np.linalg.norm(Rt, axis=0)
+        if np.any(norms == 0):
+            return np.inf
+        s = np.linalg.svd(Rt / norms, compute_uv=False)
+        return float(s[0] / s[-1]) if s[-1] > 0 else np.inf
+
+    def predicted_std(self, sigma_e: float) -> np.ndarray:
+        """1-sigma of theta for white residual noise ``sigma_e`` (rad/s^2) per component:
+        ``sigma_e sqrt(diag((R_theta^T R_theta)^-1))``; inf where singular."""
+        Rt = self.r_factor[:5, :5]
+        if np.any(np.abs(np.diag(Rt)) <= np.finfo(float).tiny):
+            return np.full(5, np.inf)
+        Rinv = solve_triangular(Rt, np.eye(5))
+        return sigma_e * np.sqrt(np.sum(Rinv * Rinv, axis=1))
+
+
+def fitness_naive(X, omega, omega_dot, r_b, gm) -> np.ndarray:
+    """Per-sample evaluation of the same fitness (O(n) per particle), for checks and timing."""
+    X = np.ascontiguousarray(np.atleast_2d(X), dtype=np.float64)
+    return euler_fitness_naive(X, omega, omega_dot, r_b, float(gm))
+
+
+def physical(X) -> np.ndarray:
+    """True where the tensor of ratios ``X`` (m, 5) is physical: ``J = tr(I)/2 E - I`` positive
+    definite (leading minors > 0), i.e. positive principal moments with ``A + B > C``."""
+    yy, zz, xy, xz, yz = X.T
+    h = 0.5 * (1.0 + yy + zz)
+    j11, j22, j33 = h - 1.0, h - yy, h - zz
+    m2 = j11 * j22 - xy * xy
+    # det of [[j11, -xy, -xz], [-xy, j22, -yz], [-xz, -yz, j33]]
+    det = (j11 * j22 * j33 - j11 * yz * yz - j22 * xz * xz - j33 * xy * xy
+           - 2.0 * xy * xz * yz)
+    return (j11 > 0) & (m2 > 0) & (det > 0)
+
+
+def prior_box(diag_bounds=(1.0 / 3.0, 3.0), offdiag_bound=0.5) -> np.ndarray:
+    """Search box (5, 2) for ``[Iyy, Izz, Ixy, Ixz, Iyz] / Ixx``."""
+    lo, hi = diag_bounds
+    return np.array([[lo, hi], [lo, hi]] + [[-offdiag_bound, offdiag_bound]] * 3, dtype=float)
+
+
+def prepare(win, *, order=4, com_offset=None):
+    """omega_dot by the central stencil, and the matching omega and r_B (Eq. 12 inputs).
+
+    Returns ``(omega, omega_dot, r_b, index, h)`` with arrays of shape (n - order, 3).
+    """
+    index, omega_dot = central_derivative(win.t, win.omega, order)
+    omega = np.ascontiguousarray(win.omega[index])
+    R = quats_to_matrices(np.ascontiguousarray(win.q[index]))
+    r_b = np.einsum("kji,kj->ki", R, win.r_o[index])  # r_B = R^T r_o
+    if com_offset is not None:
+        r_b = r_b + np.asarray(com_offset, dtype=float)  # R^T r_c = R^T r_o + c
+    h = float((win.t[-1] - win.t[0]) / (win.t.size - 1))
+    return omega, np.ascontiguousarray(omega_dot), np.ascontiguousarray(r_b), index, h
+
+
+def truth_centred_start(truth, box, n_particles, gen, sigma_rel=0.1, sigma_abs=1e-3):
+    """The paper's start: uniform in the 68 % interval truth ± (sigma_rel |truth| + sigma_abs)."""
+    half = sigma_rel * np.abs(truth) + sigma_abs
+    X = truth + (2.0 * gen.random((n_particles, truth.size)) - 1.0) * half
+    return np.clip(X, box[:, 0], box[:, 1])
+
+
+def paper_pso(win, *, gm, truth=None, gen, seed, order=4, start="prior-box",
+              diag_bounds=(1.0 / 3.0, 3.0), offdiag_bound=0.5, truth_sigma_rel=0.1,
+              truth_sigma_abs=1e-3, com_offset=None, polish=False, snr_min=10.0,
+              std_max_frac=0.01, n_particles=50, max_iter=2000, w_start=0.8, w_end=0.4,
+              c1=1.5, c2=1.5, v_max_frac=0.2, ftol=1e-12, patience=100,
+              xtol=1e-12, r_mode="particle") -> InertiaEstimate:
+    """Engine of ``invert_inertia(method="paper-pso")``; the front end has validated everything.
+
+    Observability checks (both before trusting the PSO answer):
+
+    * response (status -1): the RMS of the observed ``|omega_dot|`` must exceed ``snr_min`` times
+      its noise floor ``g * max(rms sigma_omega, eps * max|omega|)``, ``g = sqrt(sum c_j^2) / h``
+      the stencil's noise gain. Without a measurable response (an isotropic body, whose torque
+      vanishes, or a principal-axis spin far from Earth) the isotropic tensor fits any data.
+    * conditioning (status -2): the linearised 1-sigma of each ratio for white residual noise
+      ``g * max(rms sigma_omega, eps max|omega|)`` must be below ``std_max_frac`` of its box width.
+
+    The PSO still runs and its answer is returned, with the negative status and an
+    :class:`~flybyinv.errors.ObservabilityWarning`.
+    """
+    t_wall = time.perf_counter()
+    omega, omega_dot, r_b, index, h = prepare(win, order=order, com_offset=com_offset)
+    fit = EulerResidual(omega, omega_dot, r_b, gm)
+    box = prior_box(diag_bounds, offdiag_bound)
+
+    def fitness(X):
+        f = fit(X)
+        f[~physical(X)] = np.inf  # reject non-physical tensors
+        return f
+
+    x0 = None
+    if start == "truth-centred":
+        x0 = truth_centred_start(truth, box, n_particles, gen, truth_sigma_rel, truth_sigma_abs)
+    res = pso_minimize(fitness, box, n_particles=n_particles, max_iter=max_iter,
+                       w_start=w_start, w_end=w_end, c1=c1, c2=c2, v_max_frac=v_max_frac,
+                       ftol=ftol, patience=patience, xtol=xtol, r_mode=r_mode, x0=x0,
+                       rng=gen)
+    x, fun, method = res.x, res.fun, "paper-pso"
+    meta = {}
+    if polish:  # explicit, reported: replace the PSO answer by the exact least-squares minimiser
+        x_ls = fit.least_squares()
+        ok = bool(physical(x_ls[None])[0] and np.all((x_ls >= box[:, 0]) & (x_ls <= box[:, 1])))
+        f_ls = float(fit(x_ls)[0])
+        applied = ok and f_ls <= fun
+        meta["polish"] = {"applied": applied, "pso_x": x.tolist(), "pso_fitness": fun,
+                          "step": (x_ls - x).tolist()}
+        if applied:
+            x, fun = x_ls, f_ls
+        method = "paper-pso+polish"
+
+    # observability
+    sig_w = float(np.sqrt(np.mean(np.asarray(win.sigma_omega)[index] ** 2)))
+    floor_w = max(sig_w, np.finfo(float).eps * float(np.max(np.abs(omega))))
+    gain = noise_gain(order, h)
+    response = float(np.sqrt(np.mean(np.sum(omega_dot ** 2, axis=1))))
+    std = fit.predicted_std(gain * floor_w)
+    status = res.status
+    if not response > snr_min * gain * floor_w:
+        status = -1
+    elif np.any(~(std <= std_max_frac * (box[:, 1] - box[:, 0]))):
+        status = -2
+    if status < 0:
+        warnings.warn(f"inertia ratios: {INERTIA_STATUS[status]}", ObservabilityWarning,
+                      stacklevel=3)
+    errors = None
+    if truth is not None:  # relative; absolute where |truth| < ZERO_RATIO (project convention)
+        errors, absolute = ratio_errors(x, truth)
+        meta["errors_absolute"] = absolute.tolist()
+    meta.update({
+        "window_s": [float(win.t[0]), float(win.t[-1])],
+        "n_samples_window": int(win.t.size), "n_samples_used": int(omega.shape[0]),
+        "time_step_s": h, "stencil_order": order, "stencil_points": order + 1,
+        "gm": gm, "start": start, "search_box": box.tolist(), "pso_status": res.status,
+        "pso_wall_time_s": res.wall_time, "residual_floor": fit.residual_floor,
+        "least_squares_x": fit.least_squares().tolist(),
+        "condition_number": fit.column_scaled_condition(),
+        "response_rms_rad_s2": response, "response_floor_rad_s2": gain * floor_w,
+        "predicted_std": std.tolist(),
+        "com_offset_used": None if com_offset is None else list(map(float, com_offset)),
+        "pso_settings": {"n_particles": n_particles, "max_iter": max_iter, "w_start": w_start,
+                         "w_end": w_end, "c1": c1, "c2": c2, "v_max_frac": v_max_frac,
+                         "ftol": ftol, "patience": patience, "xtol": xtol,
+                         "r_mode": r_mode},
+    })
+    return InertiaEstimate(
+        x=x, names=RATIO_NAMES, truth=truth, errors=errors, fitness=fun, nit=res.nit,
+        nfev=res.nfev, wall_time=time.perf_counter() - t_wall, method=method, seed=seed,
+        status=status, message=INERTIA_STATUS[status], history_x=res.history_x,
+        history_f=res.history_f, covariance=None,
+        covariance_reason="paper-pso gives no formal covariance (the differentiated-omega "
+                          "residuals are correlated and PSO has no curvature); "
+                          "meta['predicted_std'] is a white-noise linearised guide only",
+        meta=meta)

@@ -1,0 +1,161 @@
+"""The paper's centre-of-mass inversion: Kepler-orbit fit (Sec. 2.4.2, Eqs. 13–16) by PSO.
+
+For a trial offset ``rho`` (m, in B) the observed reference-point states are moved to the trial
+centre of mass (Eqs. 13–14), the state at the *first* sample starts an analytic Kepler orbit
+(Eq. 15, universal variables), and ``J(rho) = sum_k |r_pre(t_k) - r_c_obs(t_k)|^2`` (Eq. 16, m^2)
+is minimised by the paper's PSO inside the body's bounding box. The inertia tensor does not enter
+Eqs. 13–16; it is accepted (``inertia=``) only to follow the paper's sequence (Sec. 2.5: "we first
+invert for I, then fix I to invert for rho_c") and recorded in ``meta``.
+
+Model error: the centre of mass moves on a Kepler orbit only if the body's extent does not couple
+back into its orbit (paper assumption 3). The quadrupole force of a 250 m body perturbs the
+acceleration by ~ GM/r^2 (a/r)^2, i.e. ~1e-11 m/s^2 at 3.8e7 m (~1e-3 m over 1e4 s) but
+~3e-15 m/s^2 beyond 3e8 m; sub-millimetre offsets need a window far from Earth.
+
+Speed: Kepler propagation from ``r_c_obs(t_0), v_c_obs(t_0)`` depends on ``rho``, so nothing can be
+precomputed except Newton guesses: :mod:`flybyinv.core.invert.kepler_fit` warm-starts each
+particle's universal anomaly from ``chi(rho=0) + grad chi · rho`` and runs the particles in
+parallel.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+
+import numpy as np
+
+from ..core.invert.kepler_fit import kepler_fit_cost, kepler_fit_residuals, universal_anomalies
+from ..core.kepler import kepler_propagate
+from ..core.rotation import quats_to_matrices
+from ..errors import ObservabilityWarning
+from .estimate import COM_STATUS, ComOffsetEstimate
+from .pso import pso_minimize
+
+
+class KeplerFit:
+    """Eq. 16 as a swarm fitness, ``fit(X (m, 3)) -> J (m,)`` in m^2.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times (s), increasing (uniform sampling not required).
+    r_o, v_o : ndarray, shape (n, 3)
+        Observed reference-point position (m) and velocity (m/s) in N.
+    q : ndarray, shape (n, 4)
+        Unit attitude quaternions, scalar first, B -> N.
+    omega : ndarray, shape (n, 3)
+        Angular velocity in B (rad/s).
+    gm : float
+        Earth's GM (m^3/s^2).
+    """
+
+    def __init__(self, t, r_o, v_o, q, omega, gm):
+        self.dt = np.ascontiguousarray(t - t[0], dtype=np.float64)
+        self.r_o = np.ascontiguousarray(r_o, dtype=np.float64)
+        self.v_o = np.ascontiguousarray(v_o, dtype=np.float64)
+        self.omega = np.ascontiguousarray(omega, dtype=np.float64)
+        self.Rm = quats_to_matrices(np.ascontiguousarray(q, dtype=np.float64))
+        self.gm = float(gm)
+        self.chi_ref = universal_anomalies(self.r_o[0], self.v_o[0], self.dt, self.gm)
+        grad = np.empty((self.dt.size, 3))
+        step = 1.0  # m; only a Newton guess, any step of the order of the offset works
+        for i in range(3):
+            e = np.zeros(3)
+            e[i] = step
+            cp = universal_anomalies(*self.initial_state(e), self.dt, self.gm)
+            cm = universal_anomalies(*self.initial_state(-e), self.dt, self.gm)
+            grad[:, i] = (cp - cm) / (2.0 * step)
+        self.chi_grad = grad
+
+    def initial_state(self, rho):
+        """Eqs. 13–14 at the first sample: trial centre-of-mass ``(r0, v0)`` in N."""
+        R0 = self.Rm[0]
+        return self.r_o[0] + R0 @ rho, self.v_o[0] + R0 @ np.cross(self.omega[0], rho)
+
+    def _args(self):
+        return (self.dt, self.r_o, self.v_o, self.Rm, self.omega, self.chi_ref, self.chi_grad,
+                self.gm)
+
+    def __call__(self, X) -> np.ndarray:
+        X = np.ascontiguousarray(np.atleast_2d(X), dtype=np.float64)
+        return kepler_fit_cost(X, *self._args())
+
+    def residuals(self, rho) -> np.ndarray:
+        """``r_pre(t_k) - r_c_obs(t_k)`` (n, 3), m, in N."""
+        return kepler_fit_residuals(np.asarray(rho, dtype=np.float64), *self._args())
+
+    def cost_naive(self, rho) -> float:
+        """Eq. 16 with :func:`~flybyinv.core.kepler.kepler_propagate` (reference, O(n) cold
+        Kepler solves)."""
+        rho = np.asarray(rho, dtype=np.float64)
+        r0, v0 = self.initial_state(rho)
+        r_pre, _ = kepler_propagate(r0, v0, self.dt, self.gm)
+        r_obs = self.r_o + np.einsum("kij,j->ki", self.Rm, rho)
+        return float(np.sum((r_pre - r_obs) ** 2))
+
+    def jacobian(self, rho, step=1.0) -> np.ndarray:
+        """``d(residuals)/d(rho)`` (3n, 3) by central differences (dimensionless)."""
+        rho = np.asarray(rho, dtype=np.float64)
+        cols = []
+        for i in range(3):
+            e = np.zeros(3)
+            e[i] = step
+            cols.append(((self.residuals(rho + e) - self.residuals(rho - e)) / (2 * step)).ravel())
+        return np.stack(cols, axis=1)
+
+
+def paper_pso(win, *, gm, bounds, inertia=None, truth=None, gen, seed, std_max_frac=0.01,
+              n_particles=50, max_iter=2000, w_start=0.8, w_end=0.4, c1=1.5, c2=1.5,
+              v_max_frac=0.2, ftol=1e-12, patience=100, xtol=1e-12, x0=None,
+              r_mode="particle") -> ComOffsetEstimate:
+    """Engine of ``invert_com_offset(method="paper-pso")``; inputs validated by the front end.
+
+    ``x0`` defaults to uniform in the bounding box (the paper initialises within the body's
+    volume). Observability (status -2): the linearised 1-sigma of each component for white
+    position noise ``max(rms sigma_r, eps max|r_o|)`` must be below ``std_max_frac`` of the box
+    width; otherwise the answer comes with an :class:`~flybyinv.errors.ObservabilityWarning`.
+    """
+    t_wall = time.perf_counter()
+    fit = KeplerFit(win.t, win.r_o, win.v_o, win.q, win.omega, gm)
+    res = pso_minimize(fit, bounds, n_particles=n_particles, max_iter=max_iter, w_start=w_start,
+                       w_end=w_end, c1=c1, c2=c2, v_max_frac=v_max_frac, ftol=ftol,
+                       patience=patience, xtol=xtol, r_mode=r_mode, x0=x0, rng=gen)
+    jac = fit.jacobian(res.x)
+    sv = np.linalg.svd(jac, compute_uv=False)
+    sig_r = float(np.sqrt(np.mean(np.asarray(win.sigma_r) ** 2)))
+    floor_r = max(sig_r, np.finfo(float).eps * float(np.max(np.abs(win.r_o))))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        try:
+            std = floor_r * np.sqrt(np.diag(np.linalg.inv(jac.T @ jac)))
+        except np.linalg.LinAlgError:
+            std = np.full(3, np.inf)
+    width = bounds[:, 1] - bounds[:, 0]
+    status = res.status
+    if np.any(~(std <= std_max_frac * width)):
+        status = -2
+        warnings.warn(f"centre-of-mass offset: {COM_STATUS[status]}", ObservabilityWarning,
+                      stacklevel=3)
+    errors = None if truth is None else res.x - truth
+    meta = {
+        "window_s": [float(win.t[0]), float(win.t[-1])], "n_samples_used": int(win.t.size),
+        "gm": gm, "bounds_m": bounds.tolist(), "pso_status": res.status,
+        "pso_wall_time_s": res.wall_time,
+        "jacobian_singular_values": sv.tolist(), "predicted_std_m": std.tolist(),
+        "position_noise_floor_m": floor_r,
+        "inertia_ratios_fixed": None if inertia is None else np.asarray(inertia).tolist(),
+        "initial_state": "first observation (paper Eq. 13-14)",
+        "pso_settings": {"n_particles": n_particles, "max_iter": max_iter, "w_start": w_start,
+                         "w_end": w_end, "c1": c1, "c2": c2, "v_max_frac": v_max_frac,
+                         "ftol": ftol, "patience": patience, "xtol": xtol,
+                         "r_mode": r_mode},
+    }
+    return ComOffsetEstimate(
+        x=res.x, truth=truth, errors=errors, fitness=res.fun, nit=res.nit, nfev=res.nfev,
+        wall_time=time.perf_counter() - t_wall, method="paper-pso", seed=seed, status=status,
+        message=COM_STATUS[status], history_x=res.history_x, history_f=res.history_f,
+        covariance=None,
+        covariance_reason="paper-pso gives no formal covariance (the initial state is pinned to "
+                          "the first noisy observation, so residuals are correlated); "
+                          "meta['predicted_std_m'] is a white-noise linearised guide only",
+        meta=meta)

@@ -1,0 +1,161 @@
+"""Angular acceleration from sampled angular velocity by central differences (paper Sec. 2.4.1).
+
+The paper says it differentiates omega with a "fifth-order central difference". Central
+differences of the first derivative have even order, so that phrase is read here as the
+**five-point** stencil, which is fourth order (the default, ``order=4``)::
+
+    f'(t) = [f(t-2h) - 8 f(t-h) + 8 f(t+h) - f(t+2h)] / (12 h)  +  h^4/30 f^(5)(t) + O(h^6)
+
+i.e. the stencil value is ``D_h f = f' - h^4/30 f^(5) + O(h^6)``. ``order`` selects any even
+order 2..10 (``order + 1`` points); e.g. ``order=6`` is the seven-point stencil
+``[-1, 9, -45, 0, 45, -9, 1] / (60 h)`` with ``D_h f = f' + h^6/140 f^(7) + O(h^8)``. In general
+``D_h f - f' = K h^order f^(order+1) + ...`` with ``K = sum_j c_j j^(order+1) / (order+1)!``
+(:func:`truncation_coefficient`).
+
+The ends are not extrapolated: the ``order/2`` first and last samples get no derivative and are
+dropped (no one-sided stencil is used, silently or otherwise). A uniform time step is required.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from functools import cache
+from math import factorial
+
+import numpy as np
+
+from ..errors import EstimationError
+
+ORDERS = (2, 4, 6, 8, 10)
+"""Supported (even) orders of accuracy."""
+
+UNIFORM_RTOL = 1e-9
+"""Largest accepted ``max |diff(t) - h| / h`` for the sampling to count as uniform."""
+
+
+@cache
+def _exact_coefficients(order: int) -> tuple[Fraction, ...]:
+    m = order // 2
+    offsets = list(range(-m, m + 1))
+    n = len(offsets)
+    # Solve sum_j c_j j^k = delta_{k1}, k = 0..2m, exactly (Gauss-Jordan on Fractions).
+    A = [[Fraction(j) ** k for j in offsets] + [Fraction(int(k == 1))] for k in range(n)]
+    for col in range(n):
+        piv = next(r for r in range(col, n) if A[r][col] != 0)
+        A[col], A[piv] = A[piv], A[col]
+        p = A[col][col]
+        A[col] = [a / p for a in A[col]]
+        for r in range(n):
+            if r != col and A[r][col] != 0:
+                fac = A[r][col]
+                A[r] = [a - fac * b for a, b in zip(A[r], A[col])]
+    return tuple(A[r][n] for r in range(n))
+
+
+def _check_order(order) -> int:
+    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order not in ORDERS:
+        raise EstimationError(f"`order` must be one of {ORDERS} (central differences have even "
+                              f"order), got {order!r}")
+    return int(order)
+
+
+def central_difference_coefficients(order: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """Offsets and weights of the ``(order + 1)``-point central first-derivative stencil.
+
+    Returns
+    -------
+    offsets : ndarray of int, shape (order + 1,)
+        ``-order/2 .. order/2``.
+    coefficients : ndarray, shape (order + 1,)
+        ``c_j`` with ``f'(t_k) ~ sum_j c_j f(t_{k+j}) / h``.
+    """
+    order = _check_order(order)
+    m = order // 2
+    return np.arange(-m, m + 1), np.array([float(c) for c in _exact_coefficients(order)])
+
+
+def truncation_coefficient(order: int = 4) -> float:
+    """``K`` in ``D_h f - f' = K h^order f^(order+1) + O(h^(order+2))`` (order 4: -1/30)."""
+    order = _check_order(order)
+    m = order // 2
+    s = sum(c * Fraction(j) ** (order + 1) for j, c in zip(range(-m, m + 1),
+                                                            _exact_coefficients(order)))
+    return float(s / factorial(order + 1))
+
+
+def noise_gain(order: int, h: float) -> float:
+    """Standard deviation of the stencil output per unit white noise on the input:
+    ``sqrt(sum c_j^2) / h`` (1/s)."""
+    _, c = central_difference_coefficients(order)
+    return float(np.sqrt(np.sum(c * c)) / h)
+
+
+def check_uniform(t, *, rtol: float = UNIFORM_RTOL) -> float:
+    """Return the time step ``h`` (s) of uniformly sampled ``t``.
+
+    Raises
+    ------
+    EstimationError
+        ``t`` has fewer than 2 samples, does not increase, or its steps differ from the mean step
+        by more than ``rtol`` relative.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    if t.ndim != 1 or t.size < 2:
+        raise EstimationError(f"`t` must hold at least 2 samples, got shape {t.shape}")
+    h = (t[-1] - t[0]) / (t.size - 1)
+    if not h > 0:
+        raise EstimationError("`t` must increase")
+    dev = np.abs(np.diff(t) - h)
+    if np.max(dev) > rtol * h:
+        k = int(np.argmax(dev))
+        raise EstimationError(f"`t` must be uniformly sampled for the central difference: step {k} "
+                              f"is {t[k + 1] - t[k]:.9g} s against a mean step of {h:.9g} s "
+                              f"(tolerance {rtol:g} relative)")
+    return float(h)
+
+
+def central_derivative(t, y, order: int = 4, *, rtol: float = UNIFORM_RTOL):
+    """First time derivative of uniformly sampled ``y`` by the central stencil of ``order``.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times (s), uniform step.
+    y : array_like, shape (n,) or (n, m)
+        Samples (e.g. omega in B, rad/s).
+    order : int
+        Even order of accuracy (:data:`ORDERS`); ``order + 1`` points, default 4 (five-point).
+    rtol : float
+        Uniform-step tolerance (:func:`check_uniform`).
+
+    Returns
+    -------
+    index : slice
+        The samples that have a derivative: ``slice(order/2, n - order/2)``.
+    dydt : ndarray, shape (n - order, ...) 
+        ``dy/dt`` at ``t[index]`` (unit of ``y`` per second).
+
+    Raises
+    ------
+    EstimationError
+        Non-uniform ``t``, a bad ``order``, ``y`` not matching ``t``, or fewer than
+        ``order + 1`` samples.
+    """
+    order = _check_order(order)
+    t = np.asarray(t, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    if y.shape[:1] != t.shape:
+        raise EstimationError(f"`y` must have {t.size} rows (one per sample of `t`), got {y.shape}")
+    if t.size < order + 1:
+        raise EstimationError(f"`t` holds {t.size} samples; the {order + 1}-point stencil "
+                              f"(order={order}) needs at least {order + 1}")
+    h = check_uniform(t, rtol=rtol)
+    offsets, c = central_difference_coefficients(order)
+    m, n = order // 2, t.size
+    acc = np.zeros((n - 2 * m,) + y.shape[1:])
+    # The weights are antisymmetric (c_-j = -c_j), so sum c_j (y[k+j] - y[k-j]) over j > 0: the
+    # differences of neighbouring samples are (nearly) exact, so the rounding error scales with
+    # the change of y over the stencil rather than with |y| itself.
+    for j, cj in zip(offsets[m + 1:], c[m + 1:]):
+        acc += cj * (y[m + j:n - m + j] - y[m - j:n - m - j])
+    return slice(m, n - m), acc / h

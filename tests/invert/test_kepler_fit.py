@@ -1,0 +1,62 @@
+"""Centre of mass from the Kepler fit + PSO (paper Sec. 2.4.2, Eqs. 13-16)."""
+
+import _synthetic as S
+import numpy as np
+import pytest
+
+from flybyinv.invert import invert_com_offset
+from flybyinv.invert.kepler_fit import KeplerFit
+
+BOX = np.array([[-120.0, 120.0], [-250.0, 250.0], [-170.0, 170.0]])
+
+
+def test_swarm_fitness_equals_reference(scipy_far):
+    o = scipy_far
+    fit = KeplerFit(o.t, o.r_o, o.v_o, o.q, o.omega, S.GM)
+    X = np.random.default_rng(0).uniform(BOX[:, 0], BOX[:, 1], size=(5, 3))
+    ref = [fit.cost_naive(x) for x in X]  # kepler_propagate per particle (cold Newton)
+    # J ~ (R rho wobble)^2 n ~ 1e7 m^2; both sum the same residuals to rounding 1e-12
+    np.testing.assert_allclose(fit(X), ref, rtol=1e-9)
+    assert fit(S.COM[None])[0] < 1e-9  # at the truth: position rounding (1e-7 m) squared x n
+
+
+def test_recovers_offset_far_from_earth_scipy(scipy_far):
+    # 40000 s at 40 s between 6.2e8 and 3.8e8 m: the centre of mass is exactly Keplerian here
+    est = invert_com_offset(scipy_far, bounds=BOX, truth=S.COM, rng=0)
+    assert est.success
+    # brief: 1e-4 m; observed 1e-7 .. 1e-6 m (PSO ftol stop; position rounding 1e-7 m)
+    assert np.max(np.abs(est.errors)) < 1e-4
+    assert est.history_x.shape == (est.nit + 1, 3)
+    assert np.all(np.diff(est.history_f) <= 0)
+
+
+def test_recovers_offset_package_pipeline(flyby_obs, flyby_body):
+    # Coupled orbit/attitude (degree-4 gravity): the quadrupole force is ~3e-15 m/s^2 beyond
+    # 3e8 m, so the Kepler assumption holds to ~1e-6 m over the paper's 40000 s window.
+    obs = flyby_obs.window(0.0, 40000.0).subsample(8)  # every 40 s (1001 samples)
+    est = invert_com_offset(obs, bounds=flyby_body, truth=flyby_body, rng=3)
+    assert est.success
+    assert np.max(np.abs(est.errors)) < 1e-4  # observed 4e-7 m
+    np.testing.assert_allclose(est.meta["bounds_m"],
+                               np.stack([flyby_body.points.min(0), flyby_body.points.max(0)], 1))
+
+
+def test_inertia_is_recorded_not_used(scipy_far):
+    a = invert_com_offset(scipy_far, bounds=BOX, rng=5, max_iter=30)
+    b = invert_com_offset(scipy_far, bounds=BOX, rng=5, max_iter=30, inertia=np.ones(5))
+    np.testing.assert_array_equal(a.x, b.x)  # Eqs. 13-16 do not involve I
+    assert b.meta["inertia_ratios_fixed"] == [1.0] * 5
+
+
+@pytest.mark.slow
+def test_paper_scale_reproduction(flyby_obs, flyby_body):
+    """The paper's Sec. 3.1 run: 40000 s at 5 s (8001 samples), 50 particles, <= 2000 iter."""
+    obs = flyby_obs.window(0.0, 40000.0)
+    from flybyinv.invert import invert_inertia
+    est_i = invert_inertia(obs, truth=flyby_body, rng=11)
+    est_t = invert_inertia(obs, truth=flyby_body, rng=11, start="truth-centred")
+    est_c = invert_com_offset(obs, bounds=flyby_body, truth=flyby_body, inertia=est_i, rng=11)
+    assert est_i.success and est_t.success and est_c.success
+    assert np.max(np.abs(est_i.errors)) < 1e-5  # paper Table 3: < 1e-5; observed 7e-8
+    assert np.max(np.abs(est_t.errors)) < 1e-5
+    assert np.max(np.abs(est_c.errors)) < 1e-5  # paper: < 5e-6 m; observed 4e-7 m
