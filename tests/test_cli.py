@@ -52,3 +52,45 @@ def test_simulate_writes_files(tmp_path):
         assert (tmp_path / "o" / name).stat().st_size > 0
     truth = json.loads((tmp_path / "o" / "truth.json").read_text())
     assert truth["scenario"]["observation"]["seed"] == 3
+
+
+def _simulate(tmp_path, name, density="uniform"):
+    toml = tmp_path / f"{name}.toml"
+    toml.write_text(f'[body]\nshape = "apophis-like"\ndensity = "{density}"\nn_points = 3000\n'
+                    '[propagation]\nduration = 40000.0\n[observation]\nwindow = [0.0, 40000.0]\n')
+    assert main(["simulate", str(toml), "--out", str(tmp_path / name), "--quiet"]) == 0
+    return tmp_path / name
+
+
+def test_invert_json(tmp_path, capsys):
+    d = _simulate(tmp_path, "a")
+    capsys.readouterr()
+    rc = main(["invert", str(d / "observations.ecsv"), "--body", str(d / "truth.json"),
+               "--json"])
+    est = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    assert set(est) == {"inertia", "com_offset"}
+    for fam in est.values():
+        assert {"x", "errors", "fitness", "nit", "wall_time_s"} <= set(fam)
+    # the paper window (40,000 s, noise-free): ratios to 1e-5 (issue 3 threshold)
+    assert max(abs(e) for e in est["inertia"]["errors"]) < 1e-5
+
+
+def test_invert_rejects_a_body_file_from_another_scenario(tmp_path, capsys):
+    a, b = _simulate(tmp_path, "a"), _simulate(tmp_path, "b", density="bilobed")
+    capsys.readouterr()
+    assert main(["invert", str(a / "observations.ecsv"), "--body", str(b / "truth.json")]) == 2
+    assert "does not match the observations" in capsys.readouterr().err
+
+
+def test_invert_rejects_nan_observations(tmp_path, capsys):
+    d = _simulate(tmp_path, "a")
+    text = (d / "observations.ecsv").read_text().splitlines()
+    row = next(i for i, line in enumerate(text) if line and not line.startswith("#")) + 5
+    cells = text[row].split(" ")
+    cells[3] = "nan"
+    text[row] = " ".join(cells)
+    (d / "bad.ecsv").write_text("\n".join(text) + "\n")
+    assert main(["invert", str(d / "bad.ecsv"), "--body", str(d / "truth.json")]) == 2
+    err = capsys.readouterr().err
+    assert "bad.ecsv" in err and "NaN" in err or "non-finite" in err

@@ -1,7 +1,9 @@
 """Command-line interface: a thin layer over the public API (no science here).
 
+    flybyinv reproduce [--out DIR] [--full] [--shape FILE]
     flybyinv scenarios
     flybyinv simulate SCENARIO --out DIR [--shape FILE] [--noise paper-baseline] [--seed N]
+    flybyinv invert OBSERVATIONS --body BODY [--method paper-pso] [--window T0 T1] [--json]
     flybyinv body SHAPE [--density MODEL] [--scale-to METRES] [--json]
 """
 
@@ -92,6 +94,74 @@ def _cmd_body(args) -> int:
     return 0
 
 
+def _cmd_reproduce(args) -> int:
+    from .campaign import ReproduceSettings, reproduce
+    from .report import write_reproduction_report
+
+    extra = {"seed": args.seed}
+    if args.shape:
+        extra.update(shape_file=str(Path(args.shape).resolve()), shape_units=args.units)
+    settings = (ReproduceSettings.full if args.full else ReproduceSettings.quick)(**extra)
+    results = reproduce(args.out, settings, progress=True)
+    paths = write_reproduction_report(results, settings, args.out)
+    print(f"wrote {paths['report']}, {paths['results']} and {len(paths['figures'])} figures "
+          f"(PNG + PDF) in {Path(args.out) / 'figures'}")
+    return 0
+
+
+def _body_for_inversion(spec: str, units: str, obs):
+    """``--body``: a ``truth.json`` from ``flybyinv simulate`` (bounds and truth) or a shape."""
+    from .body import build_body
+
+    if spec.endswith(".json"):
+        from .scenarios import build_scenario_body, parse_scenario
+
+        try:
+            truth = json.loads(Path(spec).read_text())
+            scen = parse_scenario(truth["scenario"]["raw"], source=spec)
+        except (OSError, KeyError, json.JSONDecodeError) as exc:
+            raise FlybyinvError(f"--body {spec}: not a truth.json written by flybyinv simulate "
+                                f"({exc})") from None
+        digest = obs.meta.get("scenario_digest")
+        if digest is not None and digest != truth["scenario"]["digest"]:
+            raise FlybyinvError(f"--body {spec} does not match the observations: scenario digest "
+                                f"{truth['scenario']['digest']} vs {digest} in the observation "
+                                "file")
+        body = build_scenario_body(scen)
+        return body, body
+    shape = _shape_from_arg(spec, units)
+    return build_body(shape, n_points=5000), None
+
+
+def _cmd_invert(args) -> int:
+    from .invert import invert
+    from .observe import read_observations
+
+    obs = read_observations(args.observations)
+    bounds, truth = _body_for_inversion(args.body, args.units, obs)
+    window = tuple(args.window) if args.window else None
+    result = invert(obs, bounds, inertia_method=args.method, com_method=args.com_method,
+                    window=window, truth=truth, rng=args.seed,
+                    inertia_options=_pso_options(args), com_options=_pso_options(args))
+    out = result.to_dict()
+    if args.json:
+        for fam in ("inertia", "com_offset"):
+            out[fam].pop("history_x", None)
+            out[fam].pop("history_f", None)
+        print(json.dumps(out, indent=2))
+        return 0
+    for fam, est in (("inertia ratios", result.inertia), ("COM offset (m)", result.com_offset)):
+        print(f"{fam}  [{est.method}, {est.nit} iterations, {est.wall_time:.2f} s: {est.message}]")
+        for k, name in enumerate(est.names):
+            err = "" if est.errors is None else f"   error {est.errors[k]:+.3e}"
+            print(f"  {name:8s} {est.x[k]:+.10g}{err}")
+    return 0 if result.success else 1
+
+
+def _pso_options(args) -> dict:
+    return {"max_iter": args.max_iter} if args.max_iter else {}
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -99,6 +169,35 @@ def build_parser() -> argparse.ArgumentParser:
                                 "close planetary flyby (forward model and inversion).")
     p.add_argument("--version", action="version", version=f"flybyinv {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("reproduce", help="the paper's Section 3: five cases simulated, "
+                       "inverted and reported (Table 3, Figs. 2-9)")
+    s.add_argument("--out", default="reproduce-report", help="report folder "
+                   "(default reproduce-report); finished cases there are reused")
+    s.add_argument("--full", action="store_true",
+                   help="the paper's sizes (2000 PSO iterations, 20,000 points) instead of the "
+                   "quick default")
+    s.add_argument("--shape", help="shape-model file for the Apophis cases (default: built-in)")
+    s.add_argument("--units", default="km", help="length unit of --shape (default km)")
+    s.add_argument("--seed", type=int, default=2029, help="PSO seed (default 2029)")
+    s.set_defaults(func=_cmd_reproduce)
+
+    s = sub.add_parser("invert", help="invert an observation file for the inertia ratios and "
+                       "the centre-of-mass offset")
+    s.add_argument("observations", help="observation file (.ecsv or .csv)")
+    s.add_argument("--body", required=True, help="truth.json from `flybyinv simulate` (bounds "
+                   "and true values), or a shape (file, apophis-like, ellipsoid:A,B,C) whose "
+                   "bounding box bounds the offset search")
+    s.add_argument("--units", default="km", help="length unit of a shape file (default km)")
+    s.add_argument("--method", default="paper-pso", help="inertia estimator (default paper-pso)")
+    s.add_argument("--com-method", default="paper-pso",
+                   help="centre-of-mass estimator (default paper-pso)")
+    s.add_argument("--window", type=float, nargs=2, metavar=("T0", "T1"),
+                   help="time window (s) of the data to use")
+    s.add_argument("--max-iter", type=int, help="PSO iterations (default 2000)")
+    s.add_argument("--seed", type=int, default=0, help="PSO seed (default 0)")
+    s.add_argument("--json", action="store_true", help="print the estimates as JSON")
+    s.set_defaults(func=_cmd_invert)
 
     s = sub.add_parser("scenarios", help="list the built-in scenarios")
     s.set_defaults(func=_cmd_scenarios)

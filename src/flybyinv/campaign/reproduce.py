@@ -1,0 +1,185 @@
+"""The paper's Section 3 reproduced end to end: five cases, two windows, one report.
+
+For each case (uniform and radial ellipsoid; homogeneous, bilobed and rubble-pile Apophis):
+simulate the flyby without noise, invert the inertia ratios (Euler residual + PSO, Sec. 2.4.1) and
+the centre-of-mass offset (Kepler fit + PSO, Sec. 2.4.2) on
+
+* the paper's window: the first 40,000 s from the Table 2 state (beyond 3e8 m from Earth), and
+* a window of the same length centred on perigee (3.8e7 m), where the torque is ~1000x stronger
+  but the body's quadrupole force moves the centre of mass off a pure Kepler orbit (~mm) and the
+  second-degree torque model misses the asymmetric body's third-degree torque (~1e-6).
+
+Each finished case is stored at once (``cases/<name>.pkl``), so an interrupted run resumes where
+it stopped.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import pickle
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..body import MassModel
+from ..body.mass_model import ratio_errors
+from ..dynamics import time_of_perigee
+from ..invert import invert_com_offset, invert_inertia
+from ..scenarios import load_scenario, simulate
+
+PAPER_CASES = (
+    ("paper-ellipsoid-uniform", "Ellipsoid, uniform"),
+    ("paper-ellipsoid-radial", "Ellipsoid, radial"),
+    ("paper-apophis-homogeneous", "Homogeneous"),
+    ("paper-apophis-bilobed", "Bilobed"),
+    ("paper-apophis-rubble-pile", "Rubble pile"),
+)
+PAPER_WINDOW = (0.0, 40_000.0)
+"""The paper's data window (Sec. 3.1: "approximately 40,000 seconds ... starting from the initial
+state")."""
+
+
+@dataclass(frozen=True)
+class ReproduceSettings:
+    """Sizes of a reproduction run. ``quick()`` for the README's few-minute run, ``full()`` for
+    the paper's sizes (2000 PSO iterations, 50 particles)."""
+
+    n_points: int = 20_000
+    max_iter: int = 2000
+    n_particles: int = 50
+    window_length: float = 40_000.0
+    seed: int = 2029
+    shape_file: str | None = None
+    shape_units: str = "km"
+    cases: tuple = tuple(name for name, _ in PAPER_CASES)
+
+    @classmethod
+    def quick(cls, **kw) -> ReproduceSettings:
+        return cls(**{"n_points": 8000, "max_iter": 1000, **kw})
+
+    @classmethod
+    def full(cls, **kw) -> ReproduceSettings:
+        return cls(**kw)
+
+    @property
+    def digest(self) -> str:
+        blob = json.dumps(asdict(self), sort_keys=True, default=str)
+        return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """One case: the true body, its perigee, and the estimates per window."""
+
+    name: str
+    label: str
+    body: MassModel
+    shape_vertices: np.ndarray | None
+    shape_faces: np.ndarray | None
+    perigee_time: float
+    perigee_distance: float
+    windows: dict            # window name -> (t_start, t_end)
+    inertia: dict            # window name -> InertiaEstimate
+    com_offset: dict         # window name -> ComOffsetEstimate
+    timings: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "label": self.label, "body": self.body.to_dict(),
+                "perigee_time_s": self.perigee_time, "perigee_distance_m": self.perigee_distance,
+                "windows": {k: list(v) for k, v in self.windows.items()},
+                "inertia": {k: v.to_dict() for k, v in self.inertia.items()},
+                "com_offset": {k: v.to_dict() for k, v in self.com_offset.items()},
+                "timings_s": self.timings}
+
+
+def _scenario(name: str, settings: ReproduceSettings, duration: float):
+    s = load_scenario(name)
+    body = {"n_points": settings.n_points}
+    if settings.shape_file and s.body["shape"] == "apophis-like":
+        body.update(shape="file", file=str(Path(settings.shape_file).resolve()),
+                    units=settings.shape_units)
+    return s.replace(body=body, propagation={"duration": duration},
+                     observation={"window": [0.0, duration], "noise": "none"})
+
+
+def run_case(name: str, label: str, settings: ReproduceSettings) -> CaseResult:
+    """Simulate one case (noise-free) and invert it on the paper's and the perigee window."""
+    timings = {}
+    t0 = time.perf_counter()
+    probe = _scenario(name, settings, 1.0)
+    from ..scenarios import initial_state
+
+    ini = initial_state(probe)
+    tp = time_of_perigee(np.array(ini.r_c), np.array(ini.v_c), probe.orbit["gm"])
+    half = 0.5 * settings.window_length
+    duration = float(np.ceil((tp + half) / 5.0) * 5.0 + 10.0)
+    sim = simulate(_scenario(name, settings, duration))
+    timings["simulate"] = time.perf_counter() - t0
+    t_peri = float(np.round((tp - half) / 5.0) * 5.0)
+    windows = {"paper": PAPER_WINDOW, "perigee": (t_peri, t_peri + settings.window_length)}
+    pso = {"max_iter": settings.max_iter, "n_particles": settings.n_particles}
+    inertia, com = {}, {}
+    for k, (wname, window) in enumerate(windows.items()):
+        t1 = time.perf_counter()
+        inertia[wname] = invert_inertia(sim.observations, method="paper-pso", window=window,
+                                        truth=sim.body, rng=settings.seed + 2 * k, **pso)
+        t2 = time.perf_counter()
+        com[wname] = invert_com_offset(sim.observations, bounds=sim.body,
+                                       inertia=inertia[wname], method="paper-pso",
+                                       window=window, truth=sim.body,
+                                       rng=settings.seed + 2 * k + 1, **pso)
+        timings[f"inertia_{wname}"] = t2 - t1
+        timings[f"com_{wname}"] = time.perf_counter() - t2
+    mesh = None
+    from ..scenarios import build_shape
+
+    shape = build_shape(sim.scenario)
+    mesh = getattr(shape, "mesh", None)
+    verts = None if mesh is None else np.asarray(mesh.vertices)
+    faces = None if mesh is None else np.asarray(mesh.faces)
+    return CaseResult(name=name, label=label, body=sim.body, shape_vertices=verts,
+                      shape_faces=faces, perigee_time=float(tp),
+                      perigee_distance=float(sim.trajectory.distance.min()), windows=windows,
+                      inertia=inertia, com_offset=com, timings=timings)
+
+
+def reproduce(out_dir: str | Path, settings: ReproduceSettings | None = None, *,
+              progress: bool = True) -> list[CaseResult]:
+    """Run every case of ``settings``, storing each in ``out_dir/cases`` as it finishes and
+    loading those finished by an earlier (interrupted) run with the same settings.
+
+    Draw the report with :func:`flybyinv.report.write_reproduction_report`."""
+    settings = ReproduceSettings.quick() if settings is None else settings
+    out = Path(out_dir)
+    store = out / "cases"
+    store.mkdir(parents=True, exist_ok=True)
+    labels = dict(PAPER_CASES)
+    results = []
+    for i, name in enumerate(settings.cases, 1):
+        path = store / f"{name}-{settings.digest}.pkl"
+        if path.exists():
+            with open(path, "rb") as fh:
+                results.append(pickle.load(fh))
+            if progress:
+                print(f"[{i}/{len(settings.cases)}] {name}: finished earlier, loaded {path.name}")
+            continue
+        if progress:
+            print(f"[{i}/{len(settings.cases)}] {name}: simulating and inverting ...", flush=True)
+        res = run_case(name, labels.get(name, name), settings)
+        tmp = path.with_suffix(".tmp")
+        with open(tmp, "wb") as fh:
+            pickle.dump(res, fh)
+        os.replace(tmp, path)  # atomic: an interrupted run never leaves a half-written case
+        results.append(res)
+        if progress:
+            e = res.inertia["paper"]
+            c = res.com_offset["paper"]
+            err = np.max(np.abs(ratio_errors(e.x, e.truth)[0]))
+            print(f"    paper window: max |ratio error| {err:.2e}, "
+                  f"max |offset error| {np.max(np.abs(c.errors)):.2e} m  "
+                  f"({sum(res.timings.values()):.1f} s)", flush=True)
+    return results
