@@ -6,8 +6,11 @@ the centre-of-mass offset (Kepler fit + PSO, Sec. 2.4.2) on
 
 * the paper's window: the first 40,000 s from the Table 2 state (beyond 3e8 m from Earth), and
 * a window of the same length centred on perigee (3.8e7 m), where the torque is ~1000x stronger
-  but the body's quadrupole force moves the centre of mass off a pure Kepler orbit (~mm) and the
-  second-degree torque model misses the asymmetric body's third-degree torque (~1e-6).
+  but three model errors of the paper's estimators show: the torque is evaluated at the tracked
+  reference point instead of the unknown centre of mass (a ~15 m lever at 3.8e7 m), the
+  second-degree torque model misses the asymmetric body's third-degree torque, and the body's
+  quadrupole force moves the centre of mass off a pure Kepler orbit. A diagnostic fit with the
+  torque at the true centre of mass separates the first two.
 
 Each finished case is stored at once (``cases/<name>.pkl``), so an interrupted run resumes where
 it stopped.
@@ -43,6 +46,10 @@ PAPER_WINDOW = (0.0, 40_000.0)
 state")."""
 
 
+CASE_FORMAT = 2
+"""Version of the stored case files; part of the settings digest, so old files are not reused."""
+
+
 @dataclass(frozen=True)
 class ReproduceSettings:
     """Sizes of a reproduction run. ``quick()`` for the README's few-minute run, ``full()`` for
@@ -67,7 +74,7 @@ class ReproduceSettings:
 
     @property
     def digest(self) -> str:
-        blob = json.dumps(asdict(self), sort_keys=True, default=str)
+        blob = json.dumps([CASE_FORMAT, asdict(self)], sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:12]
 
 
@@ -85,6 +92,7 @@ class CaseResult:
     windows: dict            # window name -> (t_start, t_end)
     inertia: dict            # window name -> InertiaEstimate
     com_offset: dict         # window name -> ComOffsetEstimate
+    inertia_true_arm: dict   # window name -> InertiaEstimate with the torque arm from the true c
     timings: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
@@ -93,6 +101,7 @@ class CaseResult:
                 "windows": {k: list(v) for k, v in self.windows.items()},
                 "inertia": {k: v.to_dict() for k, v in self.inertia.items()},
                 "com_offset": {k: v.to_dict() for k, v in self.com_offset.items()},
+                "inertia_true_arm": {k: v.to_dict() for k, v in self.inertia_true_arm.items()},
                 "timings_s": self.timings}
 
 
@@ -122,11 +131,17 @@ def run_case(name: str, label: str, settings: ReproduceSettings) -> CaseResult:
     t_peri = float(np.round((tp - half) / 5.0) * 5.0)
     windows = {"paper": PAPER_WINDOW, "perigee": (t_peri, t_peri + settings.window_length)}
     pso = {"max_iter": settings.max_iter, "n_particles": settings.n_particles}
-    inertia, com = {}, {}
+    inertia, com, true_arm = {}, {}, {}
     for k, (wname, window) in enumerate(windows.items()):
         t1 = time.perf_counter()
         inertia[wname] = invert_inertia(sim.observations, method="paper-pso", window=window,
                                         truth=sim.body, rng=settings.seed + 2 * k, **pso)
+        # Diagnostic, not the paper's procedure: the same fit with the torque evaluated at the
+        # true centre of mass instead of the tracked reference point. What error remains is the
+        # floor of the second-degree torque model itself (the missing third-degree torque).
+        true_arm[wname] = invert_inertia(sim.observations, method="paper-pso", window=window,
+                                         truth=sim.body, rng=settings.seed + 2 * k,
+                                         com_offset=np.array(sim.body.com_offset), **pso)
         t2 = time.perf_counter()
         com[wname] = invert_com_offset(sim.observations, bounds=sim.body,
                                        inertia=inertia[wname], method="paper-pso",
@@ -144,7 +159,8 @@ def run_case(name: str, label: str, settings: ReproduceSettings) -> CaseResult:
     return CaseResult(name=name, label=label, body=sim.body, shape_vertices=verts,
                       shape_faces=faces, perigee_time=float(tp),
                       perigee_distance=float(sim.trajectory.distance.min()), windows=windows,
-                      inertia=inertia, com_offset=com, timings=timings)
+                      inertia=inertia, com_offset=com, inertia_true_arm=true_arm,
+                      timings=timings)
 
 
 def reproduce(out_dir: str | Path, settings: ReproduceSettings | None = None, *,

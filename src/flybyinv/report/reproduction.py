@@ -84,12 +84,24 @@ def write_reproduction_report(results, settings, out_dir) -> dict:
                          f"{r.com_offset[window].wall_time:.1f} |")
         lines.append("")
     lines += ["## Floors the perigee window exposes", "",
-              "Near perigee the body's quadrupole force moves the centre of mass off the pure "
-              "Kepler orbit the paper's offset fit assumes (~1 mm over the window), and the "
-              "second-degree (MacCullagh) torque model of the Euler residual misses the "
-              "third-degree torque of an asymmetric body (~1e-6 of the total). Those are model "
-              "errors of the paper's estimators, not noise: the perigee-window errors above show "
-              "their size.", "",
+              "The paper's estimators carry three model errors that grow as the body approaches "
+              "Earth. (1) The Euler residual evaluates the torque at the tracked reference point, "
+              "not at the unknown centre of mass: a lever of |c| metres at distance r tilts the "
+              "torque direction by ~|c|/r. (2) Its torque is second degree (MacCullagh) and "
+              "misses the third-degree torque of an asymmetric body (relative size ~d/r). (3) The "
+              "offset fit assumes a Kepler orbit, but the body's quadrupole force moves its "
+              "centre of mass off it. The columns below separate them: the ratio error of the "
+              "paper's procedure, the ratio error of the same fit with the torque taken at the "
+              "true centre of mass (so what remains is the second-degree model floor), and the "
+              "offset error.", "",
+              "| case | window | ratio error, paper's procedure | ratio error, torque at true COM "
+              "| offset error (m) |", "|---|---|---|---|---|"]
+    for r in results:
+        for window in r.inertia:
+            lines.append(f"| {r.label} | {window} | {max_ratio_error(r.inertia[window]):.2e} | "
+                         f"{max_ratio_error(r.inertia_true_arm[window]):.2e} | "
+                         f"{float(np.max(np.abs(r.com_offset[window].errors))):.2e} |")
+    lines += ["",
               "## Figures", ""]
     for key, paths in figures.items():
         lines.append(f"- `{paths[0].relative_to(out)}` (and `.pdf`)")
