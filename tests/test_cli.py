@@ -94,3 +94,26 @@ def test_invert_rejects_nan_observations(tmp_path, capsys):
     assert main(["invert", str(d / "bad.ecsv"), "--body", str(d / "truth.json")]) == 2
     err = capsys.readouterr().err
     assert "bad.ecsv" in err and "NaN" in err or "non-finite" in err
+
+
+def test_reproduce_on_the_convex_lightcurve_model(tmp_path, capsys, monkeypatch):
+    # Issue 3: `reproduce --shape FILE` runs the Apophis cases on a real shape model. The convex
+    # model is in normalised units: scale it to a 450 m long axis. One case keeps the test short.
+    if not DATA.is_dir():
+        pytest.skip("shared data folder not present")
+    from flybyinv.campaign import ReproduceSettings
+
+    original = ReproduceSettings.quick
+
+    def one_case(**kw):
+        return original(**{**kw, "cases": ("paper-apophis-homogeneous",), "n_points": 3000})
+
+    monkeypatch.setattr(ReproduceSettings, "quick", staticmethod(one_case))
+    out = tmp_path / "rep"
+    assert main(["reproduce", "--out", str(out), "--shape", str(DATA / "apophis_1014.obj"),
+                 "--units", "m", "--scale-to", "450"]) == 0
+    results = json.loads((out / "results.json").read_text())
+    case = results["cases"][0]
+    assert case["body"]["meta"]["shape"] == "apophis_1014"
+    assert max(abs(e) for e in case["inertia"]["paper"]["errors"]) <= 1e-5
+    assert (out / "report.md").read_text().count("Homogeneous") >= 2

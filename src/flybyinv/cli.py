@@ -32,6 +32,8 @@ def _scenario_from_args(args):
     body, obs = {}, {}
     if getattr(args, "shape", None):
         body.update(shape="file", file=str(Path(args.shape).resolve()), units=args.units)
+        if args.scale_to is not None:
+            body.update(scale_to=args.scale_to)
     if getattr(args, "n_points", None):
         body.update(n_points=args.n_points)
     if getattr(args, "noise", None):
@@ -100,7 +102,8 @@ def _cmd_reproduce(args) -> int:
 
     extra = {"seed": args.seed}
     if args.shape:
-        extra.update(shape_file=str(Path(args.shape).resolve()), shape_units=args.units)
+        extra.update(shape_file=str(Path(args.shape).resolve()), shape_units=args.units,
+                     shape_scale_to=args.scale_to)
     settings = (ReproduceSettings.full if args.full else ReproduceSettings.quick)(**extra)
     results = reproduce(args.out, settings, progress=True)
     paths = write_reproduction_report(results, settings, args.out)
@@ -179,6 +182,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "quick default")
     s.add_argument("--shape", help="shape-model file for the Apophis cases (default: built-in)")
     s.add_argument("--units", default="km", help="length unit of --shape (default km)")
+    s.add_argument("--scale-to", type=float, metavar="METRES",
+                   help="scale --shape to this longest extent (for normalised models)")
     s.add_argument("--seed", type=int, default=2029, help="PSO seed (default 2029)")
     s.set_defaults(func=_cmd_reproduce)
 
@@ -208,6 +213,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True, help="output folder")
     s.add_argument("--shape", help="use this shape-model file instead of the scenario's shape")
     s.add_argument("--units", default="km", help="length unit of --shape (default km)")
+    s.add_argument("--scale-to", type=float, metavar="METRES",
+                   help="scale --shape to this longest extent (for normalised models)")
     s.add_argument("--n-points", type=int, help="number of mass points")
     s.add_argument("--noise", choices=["none", "paper-baseline"], help="observation noise")
     s.add_argument("--seed", type=int, help="noise seed")

@@ -62,6 +62,7 @@ class ReproduceSettings:
     seed: int = 2029
     shape_file: str | None = None
     shape_units: str = "km"
+    shape_scale_to: float | None = None
     cases: tuple = tuple(name for name, _ in PAPER_CASES)
 
     @classmethod
@@ -111,6 +112,8 @@ def _scenario(name: str, settings: ReproduceSettings, duration: float):
     if settings.shape_file and s.body["shape"] == "apophis-like":
         body.update(shape="file", file=str(Path(settings.shape_file).resolve()),
                     units=settings.shape_units)
+        if settings.shape_scale_to is not None:
+            body["scale_to"] = settings.shape_scale_to
     return s.replace(body=body, propagation={"duration": duration},
                      observation={"window": [0.0, duration], "noise": "none"})
 
