@@ -74,3 +74,12 @@ def test_modules_stay_small():
     big = [f"{p.relative_to(PKG)}: {n}" for p in PKG.rglob("*.py")
            if (n := len(p.read_text().splitlines())) > 450]
     assert not big, big
+
+
+def test_top_level_verbs_resolve():
+    for name in flybyinv.__all__:
+        assert getattr(flybyinv, name) is not None
+    import pytest
+
+    with pytest.raises(AttributeError, match="no attribute 'nonsense'"):
+        flybyinv.nonsense  # noqa: B018

@@ -13,3 +13,21 @@ __version__ = "0.1.0"
 
 GM_EARTH = 3.986004418e14
 """Earth's gravitational parameter (m^3 s^-2), design.md."""
+
+_VERBS = {
+    "build_body": "flybyinv.body", "load_shape": "flybyinv.body",
+    "propagate": "flybyinv.dynamics", "observe": "flybyinv.observe",
+    "read_observations": "flybyinv.observe", "invert": "flybyinv.invert",
+    "load_scenario": "flybyinv.scenarios", "simulate": "flybyinv.scenarios",
+    "reproduce": "flybyinv.campaign", "write_reproduction_report": "flybyinv.report",
+}
+__all__ = ["GM_EARTH", "__version__", *_VERBS]
+
+
+def __getattr__(name):
+    """The pipeline's verbs, imported on first use (``import flybyinv`` stays light)."""
+    if name in _VERBS:
+        import importlib
+
+        return getattr(importlib.import_module(_VERBS[name]), name)
+    raise AttributeError(f"module 'flybyinv' has no attribute {name!r}")
