@@ -37,6 +37,13 @@ def _kernel_cache_dir() -> str:
 if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = _kernel_cache_dir()
 
+# Serial kernels that call a parallel one (the RK4 and DOP853 loops call the direct sum) crash
+# when loaded from the on-disk cache before numba's threading layer has started (numba issue
+# #8578: "Symbol not found: allocate_sched"). Starting it here, before any kernel loads, avoids it.
+from numba.np.ufunc import parallel as _parallel  # noqa: E402
+
+_parallel._launch_threads()
+
 if "FLYBYINV_NUM_THREADS" in os.environ:  # pragma: no cover - environment override
     numba.set_num_threads(int(os.environ["FLYBYINV_NUM_THREADS"]))
 

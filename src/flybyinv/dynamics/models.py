@@ -56,12 +56,12 @@ class DOP853:
 
     ``rtol`` is relative; ``atol`` defaults to ``rtol`` times the size of each block of the initial
     state (|r_c|, |v_c|, 1 for q, |omega|), i.e. a mixed norm in which every block is held to
-    ``rtol`` of its own scale. ``max_step`` (s) bounds the step.
+    ``rtol`` of its own scale. ``max_step`` (s) bounds the step (default: unbounded, as scipy).
     """
 
     rtol: float = 1e-13
     atol: float | None = None
-    max_step: float = 2000.0
+    max_step: float = math.inf
     max_steps: int = 2_000_000
     adaptive: bool = True
 

@@ -37,8 +37,10 @@ def model_arrays(body: MassModel, gravity, translation: str, gm: float):
     trans = TRANSLATION_KEPLER if translation == "kepler" else TRANSLATION_COUPLED
     params = np.concatenate([[gm, body.total_mass, kind, degree, trans],
                              I.ravel(), np.linalg.inv(I).ravel(), [0.0]])
-    d = np.ascontiguousarray(body.points_about_com.T)  # (3, n) rows vectorise the sum
-    m = np.ascontiguousarray(body.masses)
+    # Writable copies in every case: numba compiles (and caches) a separate overload for
+    # read-only arrays, so mixing them would compile every kernel twice.
+    d = np.array(body.points_about_com.T, order="C")  # (3, n) rows vectorise the sum
+    m = np.array(body.masses)
     if kind == GRAVITY_MASS_MOMENTS:  # the cloud is not needed: pass empty arrays
         d, m = np.zeros((3, 0)), np.zeros(0)
     first_moment = d @ m if m.size else np.zeros(3)

@@ -36,18 +36,26 @@ def _scaled_rms(v, scale):
 
 
 @jit
-def _dense_eval(F, y_old, x):
-    """DOP853 7th-order interpolant at fraction ``x`` of the step (Hairer's CONTD8 layout)."""
-    val = np.zeros(y_old.shape[0])
-    for i in range(7):
-        val += F[6 - i]
-        if i % 2 == 0:
-            val *= x
-        else:
-            val *= 1.0 - x
-    val += y_old
-    normalise_quaternion(val)
-    return val
+def _dense_eval(F, y_old, x, out):
+    """DOP853 7th-order interpolant at fraction ``x`` of the step (Hairer's CONTD8 layout),
+    written into ``out`` (no allocation: it runs once per output sample)."""
+    for i in range(y_old.shape[0]):
+        v = 0.0
+        for k in range(7):
+            v += F[6 - k, i]
+            v *= x if k % 2 == 0 else 1.0 - x
+        out[i] = v + y_old[i]
+    normalise_quaternion(out)
+
+
+@jit
+def _combine(y, h, coef, K, s, out):
+    """``out = y + h * sum_{p<s} coef[p] K[p]`` without temporaries."""
+    for i in range(y.shape[0]):
+        acc = 0.0
+        for p in range(s):
+            acc += coef[p] * K[p, i]
+        out[i] = y[i] + h * acc
 
 
 @jit
@@ -88,10 +96,17 @@ def dop853_propagate(t0, y0, f0, h0, dense, t_end, t_eval, rtol, atol, h_max, ma
     j = 0
     while j < n_eval and t_eval[j] <= t0:
         # times inside the previous call's last step: use its interpolant
-        y_eval[j] = _dense_eval(F, y_old, (t_eval[j] - t_old) / h_old) if h_old > 0 else y
+        if h_old > 0:
+            _dense_eval(F, y_old, (t_eval[j] - t_old) / h_old, y_eval[j])
+        else:
+            y_eval[j] = y
         j += 1
     n_acc = 0
     n_rej = 0
+    rejected = False
+    ys = np.empty(n)
+    y_new = np.empty(n)
+    zero = np.zeros(n)
     while t < t_end and j < n_eval:
         if n_acc + n_rej >= max_steps:
             return y_eval, STATUS_MAX_STEPS, n_acc, n_rej, nfev, j, t, y, f, h
@@ -101,28 +116,23 @@ def dop853_propagate(t0, y0, f0, h0, dense, t_end, t_eval, rtol, atol, h_max, ma
             h = t_end - t
         K[0] = f
         for s in range(1, _N_STAGES):
-            dy = np.zeros(n)
-            for p in range(s):
-                dy += A[s, p] * K[p]
-            K[s] = rhs(t + C[s] * h, y + h * dy, params, T, d, m, first_moment)
-        dy = np.zeros(n)
-        for p in range(_N_STAGES):
-            dy += B[p] * K[p]
-        y_new = y + h * dy
+            _combine(y, h, A[s], K, s, ys)
+            K[s] = rhs(t + C[s] * h, ys, params, T, d, m, first_moment)
+        _combine(y, h, B, K, _N_STAGES, y_new)
         f_new = rhs(t + h, y_new, params, T, d, m, first_moment)
         nfev += _N_STAGES
         K[_N_STAGES] = f_new
-        err5 = np.zeros(n)
-        err3 = np.zeros(n)
-        for p in range(_N_STAGES + 1):
-            err5 += E5[p] * K[p]
-            err3 += E3[p] * K[p]
-        scale = atol + np.maximum(np.abs(y), np.abs(y_new)) * rtol
         e5 = 0.0
         e3 = 0.0
         for i in range(n):
-            a5 = err5[i] / scale[i]
-            a3 = err3[i] / scale[i]
+            sc = atol[i] + max(abs(y[i]), abs(y_new[i])) * rtol
+            a5 = 0.0
+            a3 = 0.0
+            for p in range(_N_STAGES + 1):
+                a5 += E5[p] * K[p, i]
+                a3 += E3[p] * K[p, i]
+            a5 /= sc
+            a3 /= sc
             e5 += a5 * a5
             e3 += a3 * a3
         if e5 == 0.0 and e3 == 0.0:
@@ -131,33 +141,32 @@ def dop853_propagate(t0, y0, f0, h0, dense, t_end, t_eval, rtol, atol, h_max, ma
             err = abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * n)
         if err < 1.0:
             factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
+            if rejected:
+                factor = min(1.0, factor)  # no growth right after a rejection (as scipy)
+            rejected = False
             t_new = t + h
             if j < n_eval and t_eval[j] <= t_new:
                 # dense output: three extra stages and the interpolation coefficients F
                 for s in range(_N_STAGES + 1, 16):
-                    dy = np.zeros(n)
-                    for p in range(s):
-                        dy += A[s, p] * K[p]
-                    K[s] = rhs(t + C[s] * h, y + h * dy, params, T, d, m, first_moment)
+                    _combine(y, h, A[s], K, s, ys)
+                    K[s] = rhs(t + C[s] * h, ys, params, T, d, m, first_moment)
                 nfev += 3
-                delta = y_new - y
-                F[0] = delta
-                F[1] = h * K[0] - delta
-                F[2] = 2.0 * delta - h * (f_new + K[0])
+                for i in range(n):
+                    delta = y_new[i] - y[i]
+                    F[0, i] = delta
+                    F[1, i] = h * K[0, i] - delta
+                    F[2, i] = 2.0 * delta - h * (f_new[i] + K[0, i])
                 for r in range(4):
-                    acc = np.zeros(n)
-                    for p in range(16):
-                        acc += D[r, p] * K[p]
-                    F[3 + r] = h * acc
+                    _combine(zero, h, D[r], K, 16, F[3 + r])
                 y_old[:] = y
                 dense[7, 0] = t
                 dense[7, 1] = h
                 while j < n_eval and t_eval[j] <= t_new:
-                    y_eval[j] = _dense_eval(F, y, (t_eval[j] - t) / h)
+                    _dense_eval(F, y, (t_eval[j] - t) / h, y_eval[j])
                     j += 1
             normalise_quaternion(y_new)
             t = t_new
-            y = y_new
+            y[:] = y_new
             f = f_new  # FSAL; the renormalisation moved y by far less than the tolerance
             n_acc += 1
             if math.sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]) < r_min:
@@ -165,5 +174,6 @@ def dop853_propagate(t0, y0, f0, h0, dense, t_end, t_eval, rtol, atol, h_max, ma
             h = min(h * factor, h_max)
         else:
             n_rej += 1
+            rejected = True
             h *= max(0.2, 0.9 * err ** (-1.0 / 8.0))
     return y_eval, STATUS_OK, n_acc, n_rej, nfev, j, t, y, f, h
