@@ -38,3 +38,21 @@ def paper_initial():
     r0, v0 = flyby_initial_orbit(5.2504e8, 5029.0, 3.8e7)
     axis = np.array([0.3, 0.2, 0.93])
     return InitialState(r0, v0, [0.9, 0.1, -0.3, 0.2], 5.82e-5 * axis / np.linalg.norm(axis))
+
+
+def best_times_interleaved(fns: dict, repeat: int = 15) -> dict:
+    """Best wall time (s) of each callable in ``fns`` over ``repeat`` rounds that call them in turn.
+
+    Interleaving exposes every contender to the same machine conditions (other processes, clock
+    changes), so that ratios taken from one run stay meaningful on a busy machine. Each callable
+    is called once first as a warm-up.
+    """
+    for fn in fns.values():
+        fn()
+    best = dict.fromkeys(fns, np.inf)
+    for _ in range(repeat):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            best[name] = min(best[name], time.perf_counter() - t0)
+    return best
