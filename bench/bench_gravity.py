@@ -17,8 +17,7 @@ import numpy as np
 from _common import best_time, ellipsoid_body, paper_initial
 
 from flybyinv import GM_EARTH
-from flybyinv.core.dynamics.gravity import (force_torque_direct_sum,
-                                            force_torque_direct_sum_numpy)
+from flybyinv.core.dynamics.gravity import force_torque_direct_sum, force_torque_direct_sum_numpy
 from flybyinv.core.rotation import quat_to_matrix
 from flybyinv.dynamics import RK4, DirectSumGravity, propagate
 

@@ -16,8 +16,8 @@ import numpy as np
 from _common import best_time
 
 from flybyinv.invert import invert_com_offset, invert_inertia
-from flybyinv.invert.euler_pso import EulerResidual, fitness_naive, prepare
 from flybyinv.invert._validate import observation_window
+from flybyinv.invert.euler_pso import EulerResidual, fitness_naive, prepare
 from flybyinv.scenarios import load_scenario, simulate
 
 
@@ -35,8 +35,8 @@ def main():
         win = observation_window(obs, (0.0, 5.0 * (n + 3)))
         omega, omega_dot, r_b, _, _ = prepare(win, order=4)
         fit = EulerResidual(omega, omega_dot, r_b, 3.986004418e14)
-        t_pre = best_time(lambda: fit(swarm), 7, 200)
-        t_naive = best_time(lambda: fitness_naive(swarm, omega, omega_dot, r_b, 3.986004418e14),
+        t_pre = best_time(lambda fit=fit: fit(swarm), 7, 200)
+        t_naive = best_time(lambda w=omega, wd=omega_dot, rb=r_b: fitness_naive(swarm, w, wd, rb, 3.986004418e14),
                             3, 3)
         print(f"{omega.shape[0]:8d} {t_pre * 1e6:23.1f} {t_naive * 1e6:17.1f} "
               f"{t_naive / t_pre:8.0f}x")

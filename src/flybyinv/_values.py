@@ -19,3 +19,23 @@ def frozen_array(name: str, value, shape: tuple, *, finite: bool = True) -> np.n
         raise ValueError(f"`{name}` contains {bad} non-finite value(s) (NaN or inf)")
     arr.setflags(write=False)
     return arr
+
+
+def json_default(x):
+    """``default=`` for ``json.dumps``: numpy arrays and scalars to Python, anything else to str."""
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return x.item()
+    return str(x)
+
+
+def write_text_atomic(path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and ``os.replace`` (never half-written)."""
+    import os
+    from pathlib import Path
+
+    path = Path(path)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)

@@ -6,11 +6,18 @@ import numpy as np
 import pytest
 
 from flybyinv import GM_EARTH
-from flybyinv.core.dynamics.gravity import (force_torque_direct_sum,
-                                            force_torque_direct_sum_numpy,
-                                            force_torque_mass_moments, inverse_distance_taylor)
-from flybyinv.core.multiindex import (index_of, inertia_integrals, inertia_tensor_from_integrals,
-                                      multi_indices)
+from flybyinv.core.dynamics.gravity import (
+    force_torque_direct_sum,
+    force_torque_direct_sum_numpy,
+    force_torque_mass_moments,
+    inverse_distance_taylor,
+)
+from flybyinv.core.multiindex import (
+    index_of,
+    inertia_integrals,
+    inertia_tensor_from_integrals,
+    multi_indices,
+)
 
 
 def test_taylor_coefficients_match_closed_forms():

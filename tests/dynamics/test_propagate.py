@@ -6,8 +6,16 @@ import pytest
 from flybyinv import GM_EARTH
 from flybyinv.core.dynamics.eom import force_torque
 from flybyinv.core.kepler import kepler_propagate
-from flybyinv.dynamics import (DOP853, RK4, DirectSumGravity, InitialState, MassMomentGravity,
-                               flyby_initial_orbit, propagate, time_of_perigee)
+from flybyinv.dynamics import (
+    DOP853,
+    RK4,
+    DirectSumGravity,
+    InitialState,
+    MassMomentGravity,
+    flyby_initial_orbit,
+    propagate,
+    time_of_perigee,
+)
 from flybyinv.dynamics.propagate import model_arrays
 from flybyinv.errors import SurfaceImpact
 

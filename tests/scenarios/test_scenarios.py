@@ -7,8 +7,13 @@ import pytest
 
 from flybyinv.errors import ScenarioError
 from flybyinv.observe import read_observations, read_trajectory
-from flybyinv.scenarios import (initial_state, list_scenarios, load_scenario, parse_scenario,
-                                simulate)
+from flybyinv.scenarios import (
+    initial_state,
+    list_scenarios,
+    load_scenario,
+    parse_scenario,
+    simulate,
+)
 
 BUILTIN = ["paper-apophis-bilobed", "paper-apophis-homogeneous", "paper-apophis-rubble-pile",
            "paper-ellipsoid-radial", "paper-ellipsoid-uniform"]

@@ -7,8 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._values import frozen_array
-from ..core.multiindex import (MAX_DEGREE, index_of, inertia_integrals,
-                               inertia_tensor_from_integrals)
+from ..core.multiindex import MAX_DEGREE, index_of, inertia_integrals, inertia_tensor_from_integrals
 
 RATIO_NAMES = ("Iyy/Ixx", "Izz/Ixx", "Ixy/Ixx", "Ixz/Ixx", "Iyz/Ixx")
 

@@ -40,7 +40,7 @@ if not os.environ.get("NUMBA_CACHE_DIR"):
 # Serial kernels that call a parallel one (the RK4 and DOP853 loops call the direct sum) crash
 # when loaded from the on-disk cache before numba's threading layer has started (numba issue
 # #8578: "Symbol not found: allocate_sched"). Starting it here, before any kernel loads, avoids it.
-from numba.np.ufunc import parallel as _parallel  # noqa: E402
+from numba.np.ufunc import parallel as _parallel
 
 _parallel._launch_threads()
 

@@ -9,13 +9,18 @@ import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from .. import GM_EARTH
+from .._progress import progress_bar
 from ..body.mass_model import MassModel
 from ..core.dynamics import dop853 as _k853
 from ..core.dynamics import rk4 as _krk4
-from ..core.dynamics.eom import (GRAVITY_DIRECT_SUM, GRAVITY_MASS_MOMENTS, TRANSLATION_COUPLED,
-                                 TRANSLATION_KEPLER, rhs)
+from ..core.dynamics.eom import (
+    GRAVITY_DIRECT_SUM,
+    GRAVITY_MASS_MOMENTS,
+    TRANSLATION_COUPLED,
+    TRANSLATION_KEPLER,
+    rhs,
+)
 from ..errors import IntegrationError, StepSizeUnderflow, SurfaceImpact
-from .._progress import progress_bar
 from .initial import InitialState
 from .models import DOP853, RK4, TRANSLATIONS, DirectSumGravity, MassMomentGravity
 from .trajectory import Trajectory

@@ -8,8 +8,8 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")  # files only; safe on machines without a display
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 _LABELS = {"Iyy/Ixx": r"$I_{yy}/I_{xx}$", "Izz/Ixx": r"$I_{zz}/I_{xx}$",
            "Ixy/Ixx": r"$I_{xy}/I_{xx}$", "Ixz/Ixx": r"$I_{xz}/I_{xx}$",

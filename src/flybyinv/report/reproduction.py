@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 from .. import __version__
-from .figures import convergence_figure, mass_distribution_figure, save_figure, shape_figure
+from .._values import json_default, write_text_atomic
 from ..body.mass_model import ratio_errors
+from .figures import convergence_figure, mass_distribution_figure, save_figure, shape_figure
 from .tables import table3_markdown
 
 WINDOW_TITLES = {
@@ -60,7 +60,7 @@ def write_reproduction_report(results, settings, out_dir) -> dict:
         figures["mass-distributions"] = save_figure(mass_distribution_figure(
             [(r.label, r.body) for r in apophis]), figdir / "fig7-mass-distributions")
 
-    lines = [f"# flybyinv reproduction of the paper's Section 3", "",
+    lines = ["# flybyinv reproduction of the paper's Section 3", "",
              f"flybyinv {__version__}; settings: {json.dumps(asdict(settings), default=str)}", "",
              "Every number below is computed by this run from noise-free simulated observations "
              "(RK4 at 5 s, degree-4 mass-moment gravity) inverted with the paper's estimators: the "
@@ -106,23 +106,9 @@ def write_reproduction_report(results, settings, out_dir) -> dict:
     for key, paths in figures.items():
         lines.append(f"- `{paths[0].relative_to(out)}` (and `.pdf`)")
     report = out / "report.md"
-    _atomic_write(report, "\n".join(lines) + "\n")
+    write_text_atomic(report, "\n".join(lines) + "\n")
     payload = {"flybyinv_version": __version__, "settings": asdict(settings),
                "cases": [r.to_dict() for r in results]}
     results_path = out / "results.json"
-    _atomic_write(results_path, json.dumps(payload, indent=1, default=_jsonable))
+    write_text_atomic(results_path, json.dumps(payload, indent=1, default=json_default))
     return {"report": report, "results": results_path, "figures": figures}
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
-def _jsonable(x):
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, (np.floating, np.integer)):
-        return x.item()
-    return str(x)

@@ -4,9 +4,16 @@ from pathlib import Path
 
 BUILTIN_DIR = Path(__file__).parent / "builtin"
 
-from .schema import Scenario, list_scenarios, load_scenario, parse_scenario  # noqa: E402
-from .simulate import (Simulation, build_scenario_body, build_shape, initial_state,  # noqa: E402
-                       noise_model, simulate, write_simulation)
+from .schema import Scenario, list_scenarios, load_scenario, parse_scenario
+from .simulate import (
+                       Simulation,
+                       build_scenario_body,
+                       build_shape,
+                       initial_state,
+                       noise_model,
+                       simulate,
+                       write_simulation,
+)
 
 __all__ = ["BUILTIN_DIR", "Scenario", "Simulation", "build_scenario_body", "build_shape",
            "initial_state", "list_scenarios", "load_scenario", "noise_model", "parse_scenario",

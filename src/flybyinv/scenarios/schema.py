@@ -41,7 +41,7 @@ class _Fields:
         self.section, self.table, self.source = section, table, source
         unknown = set(table) - _SECTIONS[section]
         if unknown:
-            self.fail(sorted(unknown)[0], f"is not a known field; allowed: "
+            self.fail(min(unknown), f"is not a known field; allowed: "
                       f"{', '.join(sorted(_SECTIONS[section]))}")
 
     def fail(self, key, why):
@@ -139,7 +139,7 @@ def parse_scenario(data: dict, *, source: str = "<dict>", base_dir: Path | None 
         raise ScenarioError(f"{source}: a scenario must be a table of sections")
     unknown = set(data) - set(_SECTIONS)
     if unknown:
-        raise ScenarioError(f"{source}: unknown section [{sorted(unknown)[0]}]; allowed: "
+        raise ScenarioError(f"{source}: unknown section [{min(unknown)}]; allowed: "
                             f"{', '.join(_SECTIONS)}")
     for sec in _SECTIONS:
         if not isinstance(data.get(sec, {}), dict):
@@ -227,7 +227,7 @@ def parse_scenario(data: dict, *, source: str = "<dict>", base_dir: Path | None 
         allowed = {"position", "velocity", "attitude", "angular_velocity", "kind"}
         bad = set(noise) - allowed
         if bad:
-            ob.fail("noise", f"has unknown key {sorted(bad)[0]!r}; allowed: {sorted(allowed)}")
+            ob.fail("noise", f"has unknown key {min(bad)!r}; allowed: {sorted(allowed)}")
         if noise.get("kind", "relative") not in ("relative", "absolute"):
             ob.fail("noise", "kind must be 'relative' or 'absolute'")
         for k in allowed - {"kind"}:

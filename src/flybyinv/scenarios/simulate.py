@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,10 +10,26 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..body import (Ellipsoid, MassModel, apophis_like, build_body, density_from_name,
-                    load_shape, scale_to_extent)
-from ..dynamics import (DOP853, RK4, InitialState, Trajectory, flyby_initial_orbit,
-                        gravity_from_name, propagate, time_of_perigee)
+from .._values import json_default, write_text_atomic
+from ..body import (
+    Ellipsoid,
+    MassModel,
+    apophis_like,
+    build_body,
+    density_from_name,
+    load_shape,
+    scale_to_extent,
+)
+from ..dynamics import (
+    DOP853,
+    RK4,
+    InitialState,
+    Trajectory,
+    flyby_initial_orbit,
+    gravity_from_name,
+    propagate,
+    time_of_perigee,
+)
 from ..observe import NoiseModel, Observations, observe, write_observations, write_trajectory
 from .schema import Scenario
 
@@ -126,15 +141,5 @@ def write_simulation(sim: Simulation, out_dir: str | Path) -> dict:
              "truth": out / "truth.json"}
     write_trajectory(sim.trajectory, paths["trajectory"])
     write_observations(sim.observations, paths["observations"])
-    tmp = paths["truth"].with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(sim.truth(), indent=2, default=_jsonable))
-    os.replace(tmp, paths["truth"])
+    write_text_atomic(paths["truth"], json.dumps(sim.truth(), indent=2, default=json_default))
     return paths
-
-
-def _jsonable(x):
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, (np.floating, np.integer)):
-        return x.item()
-    return str(x)
