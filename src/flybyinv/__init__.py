@@ -21,9 +21,20 @@ _VERBS = {
     "load_scenario": "flybyinv.scenarios", "simulate": "flybyinv.scenarios",
     "reproduce": "flybyinv.campaign", "write_reproduction_report": "flybyinv.report",
 }
-__all__ = ["GM_EARTH", "__version__", "build_body", "load_shape", "propagate", "observe",
-           "read_observations", "invert", "load_scenario", "simulate", "reproduce",
-           "write_reproduction_report"]
+__all__ = [
+    "GM_EARTH",
+    "__version__",
+    "build_body",
+    "invert",
+    "load_scenario",
+    "load_shape",
+    "observe",
+    "propagate",
+    "read_observations",
+    "reproduce",
+    "simulate",
+    "write_reproduction_report",
+]
 
 
 def __getattr__(name):
