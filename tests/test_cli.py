@@ -117,3 +117,16 @@ def test_reproduce_on_the_convex_lightcurve_model(tmp_path, capsys, monkeypatch)
     assert case["body"]["meta"]["shape"] == "apophis_1014"
     assert max(abs(e) for e in case["inertia"]["paper"]["errors"]) <= 1e-5
     assert (out / "report.md").read_text().count("Homogeneous") >= 2
+
+
+def test_invert_with_the_better_estimators(tmp_path, capsys):
+    # issue 4 methods through the CLI: closed form + joint offset fit, with formal 1-sigma
+    d = _simulate(tmp_path, "a")
+    capsys.readouterr()
+    assert main(["invert", str(d / "observations.ecsv"), "--body", str(d / "truth.json"),
+                 "--method", "linear", "--com-method", "joint"]) == 0
+    out = capsys.readouterr().out
+    assert "[linear" in out and "[joint" in out and "(1σ)" in out
+    assert main(["invert", str(d / "observations.ecsv"), "--body", str(d / "truth.json"),
+                 "--method", "linear", "--max-iter", "10"]) == 2
+    assert "paper-pso method only" in capsys.readouterr().err

@@ -137,6 +137,8 @@ def _body_for_inversion(spec: str, units: str, obs):
 
 
 def _cmd_invert(args) -> int:
+    import numpy as np
+
     from .invert import invert
     from .observe import read_observations
 
@@ -145,7 +147,8 @@ def _cmd_invert(args) -> int:
     window = tuple(args.window) if args.window else None
     result = invert(obs, bounds, inertia_method=args.method, com_method=args.com_method,
                     window=window, truth=truth, rng=args.seed,
-                    inertia_options=_pso_options(args), com_options=_pso_options(args))
+                    inertia_options=_pso_options(args, args.method),
+                    com_options=_pso_options(args, args.com_method))
     out = result.to_dict()
     if args.json:
         for fam in ("inertia", "com_offset"):
@@ -155,13 +158,17 @@ def _cmd_invert(args) -> int:
         return 0
     for fam, est in (("inertia ratios", result.inertia), ("COM offset (m)", result.com_offset)):
         print(f"{fam}  [{est.method}, {est.nit} iterations, {est.wall_time:.2f} s: {est.message}]")
+        sigma = None if est.covariance is None else np.sqrt(np.diag(est.covariance))
         for k, name in enumerate(est.names):
+            sig = "" if sigma is None else f" ± {sigma[k]:.2e} (1σ)"
             err = "" if est.errors is None else f"   error {est.errors[k]:+.3e}"
-            print(f"  {name:8s} {est.x[k]:+.10g}{err}")
+            print(f"  {name:8s} {est.x[k]:+.10g}{sig}{err}")
     return 0 if result.success else 1
 
 
-def _pso_options(args) -> dict:
+def _pso_options(args, method: str) -> dict:
+    if args.max_iter and method != "paper-pso":
+        raise FlybyinvError(f"--max-iter applies to the paper-pso method only, not {method!r}")
     return {"max_iter": args.max_iter} if args.max_iter else {}
 
 
@@ -194,9 +201,12 @@ def build_parser() -> argparse.ArgumentParser:
                    "and true values), or a shape (file, apophis-like, ellipsoid:A,B,C) whose "
                    "bounding box bounds the offset search")
     s.add_argument("--units", default="km", help="length unit of a shape file (default km)")
-    s.add_argument("--method", default="paper-pso", help="inertia estimator (default paper-pso)")
+    s.add_argument("--method", default="paper-pso",
+                   help="inertia estimator: paper-pso (default; the paper's Euler residual + "
+                   "PSO), linear (closed form), integral, batch (attitude-arc least squares)")
     s.add_argument("--com-method", default="paper-pso",
-                   help="centre-of-mass estimator (default paper-pso)")
+                   help="centre-of-mass estimator: paper-pso (default; the paper's Kepler fit), "
+                   "joint (initial state and offset together), batch")
     s.add_argument("--window", type=float, nargs=2, metavar=("T0", "T1"),
                    help="time window (s) of the data to use")
     s.add_argument("--max-iter", type=int, help="PSO iterations (default 2000)")

@@ -24,7 +24,8 @@ def _replace(obs, **fields):
 
 
 def test_unknown_method_lists_allowed(scipy_perigee):
-    with pytest.raises(EstimationError, match=r"`method` must be one of \['paper-pso'\]"):
+    with pytest.raises(EstimationError, match=r"`method` must be one of \['batch', 'integral', "
+                                              r"'linear', 'paper-pso'\]"):
         invert_inertia(scipy_perigee, method="magic")
     with pytest.raises(EstimationError, match="`method` must be one of"):
         invert_com_offset(scipy_perigee, bounds=BOX, method="linear")

@@ -245,3 +245,6 @@ def invert(obs, body_or_bounds, *, inertia_method: str = "paper-pso",
     if not com_first:
         est_c = com(est_i)
     return InversionResult(inertia=est_i, com_offset=est_c)
+
+# The estimators that beat the paper (issue 4) register themselves with the front ends.
+from . import methods as _methods  # noqa: E402,F401

@@ -1,0 +1,436 @@
+"""Batch least squares of the attitude arc ("batch"; issue 4, item 4).
+
+Maximum likelihood under the noise model: the rotation is propagated from the unknowns
+
+    x = [phi0 (3, rad), omega0 (3, rad/s), ratios (5), u (7, m; with ``moments3``)]
+
+(``q(t0) = q_ref ⊗ exp(phi0)``, body-frame rotation vector; ``omega(t0)`` in B; ratios
+``[Iyy, Izz, Ixy, Ixz, Iyz] / Ixx``; ``u`` the observable degree-3 moments of
+:mod:`flybyinv.invert.moments3`) with Euler's equation and the gravity-gradient torque (degree 2,
+or 3 with ``moments3``) along the centre-of-mass orbit, and fitted to the observed attitude and
+angular velocity, each residual divided by its 1-sigma::
+
+    attitude:  Log(q_model(t_k)^-1 ⊗ q_obs(t_k)) / sigma_att       (body-frame rotation vector)
+    omega:     (omega_obs(t_k) - omega_model(t_k)) / sigma_omega
+
+``scipy.optimize.least_squares`` (Levenberg–Marquardt) with the exact Jacobian from the
+variational equations, integrated alongside the attitude by the compiled RK4 kernel
+:func:`flybyinv.core.invert.attitude_batch.propagate_attitude` (fixed step <= ``max_step``, the
+sample times on the step grid; the paper's 5 s). Started from the closed-form estimate
+(:mod:`flybyinv.invert.linear`), the first observed attitude and angular velocity.
+
+The orbit comes from the joint centre-of-mass fit (:mod:`flybyinv.invert.com_fit`, Kepler from the
+fitted ``r_c(t0), v_c(t0)``), and its uncertainty reaches the covariance as a *consider*
+covariance: ``P = P_x + S P_orbit S^T`` with ``S = -(J^T J)^-1 J^T J_orbit``, ``J_orbit`` the
+sensitivity of the whitened residuals to the six orbit parameters (same variational kernel, the
+orbit's state-transition matrix at the nodes as forcing).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ..body.mass_model import RATIO_NAMES
+from ..core.invert.attitude_batch import propagate_attitude
+from ..core.observe.observables import quat_multiply_many, quats_to_rotvecs
+from ..core.rotation import quat_multiply, rotvec_to_quat
+from ..errors import EstimationError
+from . import moments3 as M3
+from .com_fit import joint_fit, kepler_states, orbit_stm
+from .estimate import InertiaEstimate
+from .linear import linear
+from .wls import (
+    FLOOR_REL,
+    fit_statistics,
+    inertia_matrix,
+    observability_status,
+    relative_errors,
+    sigma_floors,
+    skew,
+    that_vector,
+    validate_common,
+    warn_model_error,
+    warn_status,
+)
+
+STATUS = {
+    1: "converged: batch least squares of the attitude arc (scipy least_squares, LM)",
+    3: "maximum number of function evaluations reached",
+    -1: "not observable: the angular velocity does not change beyond its noise over the arc "
+        "(no measurable dynamical response: principal-axis spin without torque, isotropic body)",
+    -2: "not observable: the ratios' formal 1-sigma exceeds `std_max` (ill-conditioned arc)",
+}
+
+
+def right_jacobian(phi) -> np.ndarray:
+    """SO(3) right Jacobian: ``exp(phi + d) = exp(phi) exp(J_r(phi) d)`` to first order."""
+    phi = np.asarray(phi, dtype=float)
+    a = float(np.linalg.norm(phi))
+    K = skew(phi[None])[0]
+    if a < 1e-6:
+        return np.eye(3) - 0.5 * K + K @ K / 6.0
+    return (np.eye(3) - (1.0 - math.cos(a)) / a ** 2 * K
+            + (a - math.sin(a)) / a ** 3 * K @ K)
+
+
+class AttitudeArc:
+    """Fixed-step grid through the sample times, the orbit at its nodes, and the propagator.
+
+    Parameters
+    ----------
+    t : ndarray (n,)
+        Sample times (s), increasing.
+    orbit : (r0 (3,), v0 (3,), t0)
+        Centre-of-mass state (m, m/s, N) at ``t0`` (s) of the Kepler orbit.
+    gm : float
+        Earth's GM (m^3/s^2).
+    max_step : float
+        Largest RK4 step (s); each sample interval is cut into equal steps.
+    orbit_columns : bool
+        Also compute the orbit's position sensitivity at the nodes (consider covariance, CRB).
+    """
+
+    def __init__(self, t, orbit, gm, max_step=5.0, orbit_columns=False):
+        t = np.asarray(t, dtype=float)
+        d = np.diff(t)
+        n_sub = np.maximum(1, np.ceil(d / max_step - 1e-9)).astype(int)
+        if n_sub.size == 0 or np.all(n_sub == n_sub[0]):  # uniform: vectorised
+            m = int(n_sub[0]) if n_sub.size else 1
+            frac = np.arange(2 * m) / (2.0 * m)
+            nodes = (t[:-1, None] + d[:, None] * frac[None, :]).ravel()
+            node_t = np.r_[nodes, t[-1]]
+            obs_node = np.arange(t.size) * 2 * m
+        else:
+            parts, obs_node, pos = [], [], 0
+            for k in range(t.size - 1):
+                m = int(n_sub[k])
+                parts.append(t[k] + d[k] * np.arange(2 * m) / (2.0 * m))
+                obs_node.append(pos)
+                pos += 2 * m
+            obs_node.append(pos)
+            node_t = np.r_[np.concatenate(parts), t[-1]]
+            obs_node = np.array(obs_node)
+        self.t = t
+        self.node_t = np.ascontiguousarray(node_t)
+        self.obs_node = np.ascontiguousarray(obs_node, dtype=np.int64)
+        self.gm = float(gm)
+        self.max_step = float(max_step)
+        r0, v0, t0 = orbit
+        dt = self.node_t - float(t0)
+        if orbit_columns:
+            r, _, Phi = orbit_stm(r0, v0, dt, gm, central=True)
+            self.node_dr = np.ascontiguousarray(Phi[:, 0:3, :])
+        else:
+            r, _ = kepler_states(r0, v0, dt, gm)
+            self.node_dr = np.zeros((self.node_t.size, 3, 0))
+        self.node_r = np.ascontiguousarray(r)
+
+    def propagate(self, q0, w0, ratios, u, Z0, sens=True, orbit=False):
+        """Attitude, angular velocity and sensitivities at the samples (kernel docstring)."""
+        moments = u is not None and len(u) > 0
+        B3 = M3.observable_basis() if moments else np.zeros((10, 0))
+        m10 = B3 @ u if moments else None
+        That = that_vector(ratios, m10)
+        dr = self.node_dr if orbit else np.zeros((self.node_t.size, 3, 0))
+        return propagate_attitude(self.node_t, self.node_r, np.ascontiguousarray(dr),
+                                  self.obs_node, np.ascontiguousarray(q0, dtype=float),
+                                  np.ascontiguousarray(w0, dtype=float),
+                                  np.ascontiguousarray(Z0), inertia_matrix(ratios), That,
+                                  3 if moments else 2, np.ascontiguousarray(B3), B3.shape[1],
+                                  self.gm, bool(sens))
+
+
+class BatchProblem:
+    """Whitened residuals and Jacobian of the batch fit for a given arc and data."""
+
+    def __init__(self, arc, q_obs, w_obs, s_att, s_w, q_ref, n_m):
+        self.arc = arc
+        self.q_obs = np.ascontiguousarray(q_obs)
+        self.w_obs = w_obs
+        self.s_att, self.s_w = s_att, s_w
+        self.q_ref = np.asarray(q_ref, dtype=float)
+        self.n_m = int(n_m)
+        self.n_x = 11 + self.n_m
+        self._cache = (None, None)
+        self.nprop = 0
+
+    def unpack(self, x):
+        phi, w0, ratios, u = x[0:3], x[3:6], x[6:11], x[11:11 + self.n_m]
+        q0 = quat_multiply(self.q_ref, rotvec_to_quat(np.ascontiguousarray(phi)))
+        return q0, w0, ratios, u
+
+    def _initial_sens(self, phi, n_o):
+        Z0 = np.zeros((6, self.n_x + n_o))
+        Z0[0:3, 0:3] = right_jacobian(phi)
+        Z0[3:6, 3:6] = np.eye(3)
+        return Z0
+
+    def evaluate(self, x, orbit=False):
+        """``(white residuals (n, 6), Jacobian (n, 6, P))``, cached for the last ``x``."""
+        key = x.tobytes() + bytes([orbit])
+        if self._cache[0] == key:
+            return self._cache[1]
+        q0, w0, ratios, u = self.unpack(x)
+        n_o = 6 if orbit else 0
+        q, w, Z = self.arc.propagate(q0, w0, ratios, u, self._initial_sens(x[0:3], n_o),
+                                     sens=True, orbit=orbit)
+        self.nprop += 1
+        dq = quat_multiply_many(q * np.array([1.0, -1.0, -1.0, -1.0]), self.q_obs)
+        e_att = quats_to_rotvecs(dq)
+        white = np.concatenate([e_att / self.s_att, (self.w_obs - w) / self.s_w], axis=1)
+        J = np.concatenate([-Z[:, 0:3, :] / self.s_att[:, :, None],
+                            -Z[:, 3:6, :] / self.s_w[:, :, None]], axis=1)
+        self._cache = (key, (white, J, q, w))
+        return white, J, q, w
+
+    prior_u = None
+    prior_w = None
+
+    def set_prior(self, u, sigma):
+        """Gaussian prior on the moment coordinates (pseudo-observations ``(u - u_p)/sigma``)."""
+        self.prior_u = np.asarray(u, dtype=float)
+        self.prior_w = 1.0 / np.broadcast_to(np.asarray(sigma, dtype=float), self.prior_u.shape)
+
+    def prior_rows(self, x, n_cols):
+        """Residuals (7,) and Jacobian rows (7, n_cols) of the prior (empty without one)."""
+        if self.prior_u is None:
+            return np.zeros(0), np.zeros((0, n_cols))
+        r = (x[11:11 + self.n_m] - self.prior_u) * self.prior_w
+        J = np.zeros((self.n_m, n_cols))
+        J[:, 11:11 + self.n_m] = np.diag(self.prior_w)
+        return r, J
+
+    def fun(self, x):
+        return np.concatenate([self.evaluate(x)[0].ravel(), self.prior_rows(x, x.size)[0]])
+
+    def jac(self, x):
+        J = self.evaluate(x)[1]
+        return np.vstack([J.reshape(-1, J.shape[2]), self.prior_rows(x, J.shape[2])[1]])
+
+
+def _orbit_from(option, win, gm):
+    """(r0, v0, t0, cov6, description) of the centre-of-mass orbit."""
+    if option is None:
+        fit = joint_fit(win, gm=gm)
+        return (fit["x"][:3], fit["x"][3:6], fit["t0"], fit["covariance"][:6, :6],
+                "joint centre-of-mass fit on the same window", fit)
+    meta = getattr(option, "meta", None)
+    if meta is not None and "initial_state" in meta:  # a ComOffsetEstimate from "joint"
+        x = np.asarray(meta["initial_state"], dtype=float)
+        cov = np.asarray(meta["covariance_full"], dtype=float)[:6, :6]
+        return x[:3], x[3:6], float(meta["epoch_s"]), cov, "given joint estimate", None
+    d = dict(option)
+    cov = d.get("covariance")
+    return (np.asarray(d["r0"], float), np.asarray(d["v0"], float), float(d["t0"]),
+            None if cov is None else np.asarray(cov, float), "given state", None)
+
+
+def batch(win, *, gm, truth=None, gen=None, seed=None, moments3=False, moments3_truth=None,
+          orbit=None, start=None, max_step=5.0, consider_orbit=True, max_nfev=30,
+          snr_min=10.0, std_max=0.01, com_offset="fit",
+          moments3_prior=None) -> InertiaEstimate:
+    """Engine of ``invert_inertia(method="batch")`` (module docstring); see
+    :func:`fit_attitude_arc` for the options."""
+    est, _, _ = fit_attitude_arc(win, gm=gm, truth=truth, seed=seed, moments3=moments3,
+                                 moments3_truth=moments3_truth, orbit=orbit, start=start,
+                                 moments3_prior=moments3_prior,
+                                 max_step=max_step, consider_orbit=consider_orbit,
+                                 max_nfev=max_nfev, snr_min=snr_min, std_max=std_max,
+                                 com_offset=com_offset)
+    return est
+
+
+def fit_attitude_arc(win, *, gm, truth=None, seed=None, moments3=False, moments3_truth=None,
+                     orbit=None, start=None, max_step=5.0, consider_orbit=True, max_nfev=30,
+                     snr_min=10.0, std_max=0.01, com_offset="fit", moments3_prior=None):
+    """The batch fit; returns ``(InertiaEstimate, q_fit (n, 4), omega_fit (n, 3))``.
+
+    Options
+    -------
+    moments3 : bool
+        Estimate the seven observable degree-3 moments too (torque degree 3).
+    moments3_truth : (10,), optional
+        True ``T3 / Ixx`` (m) for the moments' errors.
+    moments3_prior : ((10,), float or (7,)), optional
+        Gaussian prior on the octupole from the shape model: ten ``T3 / Ixx`` (m, e.g. of the
+        homogeneous-density body of the same shape) and the 1-sigma (m) of each of the seven
+        observable coordinates. Off by default (the estimate then uses the data alone).
+    orbit : ComOffsetEstimate ("joint"), dict(r0, v0, t0[, covariance]) or None
+        Centre-of-mass orbit; None runs the joint fit on the same window.
+    start : InertiaEstimate or (5,) ratios, optional
+        Starting ratios; default the closed-form ("linear") estimate on the same window.
+    max_step : float
+        Largest RK4 step (s).
+    consider_orbit : bool
+        Add the orbit's covariance (consider covariance; needs the orbit's covariance).
+    max_nfev, snr_min, std_max
+        Least-squares evaluations; response and conditioning tests (as "linear").
+    com_offset
+        Passed to the closed-form start (default "fit").
+    """
+    t_wall = time.perf_counter()
+    n = win.t.size
+    if n < 4:
+        raise EstimationError(f"the batch fit needs at least 4 samples, got {n}")
+    _s_r, _s_v, s_att, s_w, noise_free = sigma_floors(win)
+    r0, v0, t0, cov_orb, orbit_source, fit = _orbit_from(orbit, win, gm)
+    n_m = 7 if moments3 else 0
+    # starting values
+    lin = None
+    if start is None:
+        c = com_offset
+        if isinstance(c, str):  # "fit": reuse the orbit fit's offset when there is one
+            if fit is not None:
+                c = np.array(fit["c"])
+            elif hasattr(orbit, "x"):
+                c = np.asarray(orbit.x, dtype=float)
+            elif isinstance(orbit, dict) and "c" in orbit:
+                c = np.asarray(orbit["c"], dtype=float)
+        try:
+            import warnings as _w
+            with _w.catch_warnings():
+                _w.simplefilter("ignore")
+                lin = linear(win, gm=gm, com_offset=c, moments3=moments3) if _uniform(win.t) \
+                    else None
+        except EstimationError:
+            lin = None
+        x_ratio = np.array(lin.x) if lin is not None else None
+        u0 = (np.array(lin.meta["moments3"]["coordinates"]) if (lin is not None and moments3)
+              else np.zeros(n_m))
+    else:
+        x_ratio = np.array(getattr(start, "x", start), dtype=float)
+        u0 = np.zeros(n_m)
+    if x_ratio is None or not np.all(np.isfinite(x_ratio)):
+        raise EstimationError("the batch fit needs starting ratios: the closed-form start "
+                              "failed (non-uniform sampling?); pass `start=` (5,) ratios")
+    arc = AttitudeArc(win.t, (r0, v0, t0), gm, max_step=max_step,
+                      orbit_columns=bool(consider_orbit and cov_orb is not None))
+    prob = BatchProblem(arc, win.q, win.omega, s_att, s_w, win.q[0], n_m)
+    if moments3 and moments3_prior is not None:
+        m_p, s_p = moments3_prior
+        prob.set_prior(M3.observable_basis().T @ np.asarray(m_p, dtype=float), s_p)
+    x0 = np.r_[np.zeros(3), win.omega[0], x_ratio, u0]
+    # typical sizes (MINPACK's initial trust region is 100 x_scale): attitude 1e-4 rad, omega
+    # 1e-10 rad/s, ratios 1e-5, moments 1 m
+    x_scale = np.r_[[1e-4] * 3, [1e-10] * 3, [1e-5] * 5, [1.0] * n_m]
+    res = least_squares(prob.fun, x0, jac=prob.jac, method="lm", x_scale=x_scale, xtol=1e-12,
+                        ftol=1e-14, gtol=1e-14, max_nfev=max_nfev)
+    x = res.x
+    white, _, q_fit, w_fit = prob.evaluate(x)
+    Jm = prob.jac(x)  # data rows, then the prior's (if any)
+    cov, sv, singular = _normal_inverse(Jm)
+    consider = None
+    if consider_orbit and cov_orb is not None:
+        _, Jo_full, _, _ = prob.evaluate(x, orbit=True)
+        Jo = np.vstack([Jo_full[:, :, prob.n_x:].reshape(-1, 6),
+                        np.zeros((Jm.shape[0] - Jo_full.shape[0] * 6, 6))])
+        S = -cov @ (Jm.T @ Jo)
+        consider = S @ cov_orb @ S.T
+        cov_total = cov + consider
+    else:
+        cov_total = cov
+    ratios = x[6:11]
+    sig = np.sqrt(np.clip(np.diag(cov_total)[6:11], 0, None))
+    if singular:
+        sig = np.full(5, np.inf)
+    dw = win.omega - win.omega[0]
+    response = float(np.sqrt(np.mean(np.sum(dw ** 2, axis=1))))
+    floor = float(np.sqrt(np.mean(np.sum(np.maximum(win.sigma_omega, FLOOR_REL * np.abs(
+        win.omega).max()) ** 2, axis=1))))
+    status = observability_status(sig, response / max(floor, 1e-300), snr_min, std_max,
+                                  singular)
+    if status > 0 and res.status == 0:
+        status = 3
+    warn_status(status, STATUS)
+    fs = fit_statistics(white, prob.n_x, noise_free=noise_free)
+    warn_model_error(fs, "batch")
+    meta = {
+        "window_s": [float(win.t[0]), float(win.t[-1])], "n_samples_used": int(n),
+        "gm": gm, "parameters": ["phi0_x", "phi0_y", "phi0_z", "omega0_x", "omega0_y",
+                                 "omega0_z", *RATIO_NAMES, *[f"u{i}" for i in range(n_m)]],
+        "x_full": x.tolist(), "covariance_full": cov_total.tolist(),
+        "covariance_noise_only": cov.tolist(),
+        "consider_orbit": None if consider is None else consider.tolist(),
+        "orbit_source": orbit_source, "orbit_epoch_s": t0, "orbit_state": np.r_[r0, v0].tolist(),
+        "sigma": sig.tolist(), "sigma_noise_only": np.sqrt(np.clip(np.diag(cov)[6:11], 0,
+                                                                    None)).tolist(),
+        "fit": fs, "singular_values": sv.tolist(), "lsq_status": int(res.status),
+        "lsq_message": res.message, "propagations": prob.nprop, "max_step_s": max_step,
+        "torque_degree": 3 if moments3 else 2, "moments3": None,
+        "start": "given" if start is not None else "linear (closed form)",
+        "start_x": x_ratio.tolist(), "noise_free": noise_free,
+        "moments3_prior": None if prob.prior_u is None else {
+            "u": prob.prior_u.tolist(), "sigma": (1.0 / prob.prior_w).tolist()},
+        "response_rms_rad_s": response, "response_floor_rad_s": floor,
+        "attitude_t0": q_fit[0].tolist(), "omega_t0": w_fit[0].tolist(),
+    }
+    if fit is not None:
+        meta["com_fit"] = {"c": fit["c"], "sigma_c": fit["sigma_c"]}
+    if moments3:
+        meta["moments3"] = M3.summarise(x[11:], cov_total[11:, 11:], moments3_truth)
+    est = InertiaEstimate(
+        x=ratios, names=RATIO_NAMES, truth=truth, errors=relative_errors(ratios, truth),
+        fitness=float(np.sum(white ** 2)), nit=int(res.njev or 0), nfev=int(res.nfev),
+        wall_time=time.perf_counter() - t_wall, method="batch", seed=seed, status=status,
+        message=STATUS[status], history_x=np.vstack([x_ratio, ratios]),
+        history_f=np.array([np.nan, float(np.sum(white ** 2))]),
+        covariance=cov_total[6:11, 6:11], covariance_reason="", meta=meta)
+    return est, q_fit, w_fit
+
+
+def _uniform(t) -> bool:
+    d = np.diff(t)
+    return bool(d.size and np.max(np.abs(d - d.mean())) <= 1e-9 * d.mean())
+
+
+def _normal_inverse(J):
+    """``(J^T J)^-1`` by SVD of the column-scaled Jacobian; singular values (relative)."""
+    scale = np.linalg.norm(J, axis=0)
+    scale[scale == 0] = 1.0
+    R = np.linalg.qr(J / scale, mode="r")
+    _, s, Vt = np.linalg.svd(R)
+    singular = bool(s[-1] <= 1e-13 * s[0])
+    inv = np.where(s > 1e-13 * s[0], 1.0 / np.where(s > 0, s, 1.0), 0.0)
+    cov = (Vt.T * inv ** 2) @ Vt / np.outer(scale, scale)
+    return 0.5 * (cov + cov.T), s / s[0], singular
+
+
+def validate_options(options, truth):
+    """Options of ``invert_inertia(method="batch")``."""
+    validate_common(options, truth)
+    ms = options.get("max_step", 5.0)
+    if not (isinstance(ms, (int, float)) and math.isfinite(ms) and ms > 0):
+        raise EstimationError(f"`max_step` must be a finite number of seconds > 0, got {ms!r}")
+    mn = options.get("max_nfev", 30)
+    if isinstance(mn, bool) or not isinstance(mn, (int, np.integer)) or mn < 1:
+        raise EstimationError(f"`max_nfev` must be an integer >= 1, got {mn!r}")
+    st = options.get("start")
+    if st is not None:
+        v = np.asarray(getattr(st, "x", st), dtype=float)
+        if v.shape != (5,) or not np.all(np.isfinite(v)):
+            raise EstimationError("`start` must be an InertiaEstimate or five finite ratios")
+    pr = options.get("moments3_prior")
+    if pr is not None:
+        try:
+            m_p, s_p = pr
+            m_p = np.asarray(m_p, dtype=float)
+            s_p = np.broadcast_to(np.asarray(s_p, dtype=float), (7,))
+        except (TypeError, ValueError):
+            raise EstimationError("`moments3_prior` must be (ten T3/Ixx in m, sigma in m)") \
+                from None
+        if m_p.shape != (10,) or not np.all(np.isfinite(m_p)) or not np.all(s_p > 0):
+            raise EstimationError("`moments3_prior` must be (ten finite T3/Ixx in m, sigma > 0)")
+    orb = options.get("orbit")
+    if orb is not None and not hasattr(orb, "meta"):
+        try:
+            d = dict(orb)
+            for key in ("r0", "v0", "t0"):
+                d[key]
+        except (TypeError, KeyError, ValueError):
+            raise EstimationError("`orbit` must be a ComOffsetEstimate from method='joint' or "
+                                  "a dict with r0 (3,), v0 (3,), t0 (s) and optionally "
+                                  "covariance (6, 6)") from None

@@ -1,0 +1,440 @@
+"""Closed-form inertia: the Euler residual (paper Eq. 12) solved as weighted linear least squares.
+
+Model (design.md conventions, tensor normalised to ``Ixx = 1``)::
+
+    e_k = Ihat omega_dot_k + omega_k × Ihat omega_k - tau_2(Ihat; r_Bk) - GM C_3(r_Bk) m
+        = A_k p,      p = [Ixx = 1, Iyy, Izz, Ixy, Ixz, Iyz, u],
+
+with ``tau_2 = 3 GM/|r|^5 (r_B × Ihat r_B)`` (MacCullagh), ``r_B = R^T r_o + c`` (the Earth ->
+centre-of-mass vector in B: ``c`` the centre-of-mass offset) and, with ``moments3=True``, the
+octupole torque of the seven observable degree-3 moments ``m = B3 u`` (m;
+:mod:`flybyinv.invert.moments3`). ``e`` is linear and homogeneous in the inertia components; fixing
+``Ixx = 1`` makes it an ordinary weighted least-squares problem in the five ratios (and ``u``).
+
+Derivative. ``omega_dot`` by the central stencil of :mod:`flybyinv.invert.stencil` applied with a
+**spacing of k samples** (step ``k h``): ``omega_dot_i = sum_j c_j (omega_{i+jk} - omega_{i-jk}) /
+(k h)``; the paper's five-point stencil (``order=4``) by default. Two errors compete:
+
+* a short step amplifies the omega noise (``sigma sqrt(sum c^2) / (k h)``), and that noise sits in
+  the design matrix itself (the ``Ihat omega_dot`` columns): an errors-in-variables (EIV) bias
+  ``b = -H^-1 sum_k E[dB_k^T W_k de_k]`` that grows as ``1/k^2`` (with the paper's k = 1 and 5 s
+  it is ~3 % of the ratios on the 0–40,000 s window and ~1e-6 near perigee). It is predicted
+  from the noise model and subtracted (``eiv_correction``, leading order; when it exceeds
+  3 sigma the correction is not trusted: status -3);
+* a long step adds the stencil truncation ``K (k h)^order omega^(order+1)``, growing as
+  ``k^order``; it is *estimated from the data* as ``(D_2k - D_k) / (2^order - 1)`` (Richardson)
+  and propagated to the ratios.
+
+``spacing="auto"`` (default) evaluates ``k = 1, 2, 4, ...`` (stencil span up to a tenth of the
+window) and keeps the k minimising ``sum_ratios (sigma^2 + truncation^2 + (0.1 EIV)^2)``; it
+picks k = 32 (160 s; 16 for the ellipsoid) on the perigee window and k = 128 (640 s) on the
+paper's far window, all at 5 s cadence. Noise-free data use k = 1. The chosen k, the scores,
+the predicted EIV bias and the estimated truncation are in ``meta``.
+
+Weights and covariance. Each residual's 3×3 noise covariance ``C_k`` is propagated from the
+observation sigmas (omega through the stencil and the gyroscopic term, attitude and position
+through the torque); rows are weighted by ``C_k^-1`` (two reweighting passes). The stencil makes
+neighbouring residuals correlated (they share omega samples), and the solution's covariance
+accounts for it exactly to first order (sandwich): ``x = x_true - sum_k G_k^T de_k`` with
+``G = W B H^-1``, and ``Cov x = sum_s Y_s Sigma_s Y_s^T`` over every noise variable ``s`` (each
+omega sample enters up to ``order + 1`` residuals). Singular values of the column-scaled
+whitened design are the observability diagnostic.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..body.mass_model import RATIO_NAMES
+from ..core.invert.attitude_batch import T2_FROM_INERTIA, torque_and_gradient
+from ..core.invert.euler import euler_design_matrix
+from ..errors import EstimationError
+from . import moments3 as M3
+from .estimate import InertiaEstimate
+from .stencil import central_difference_coefficients, check_uniform, truncation_coefficient
+from .wls import (  # noqa: F401
+    FLOOR_REL,
+    ModelErrorWarning,
+    com_vector,
+    fit_statistics,
+    geometry,
+    gyro_jacobian,
+    inertia_matrix,
+    observability_status,
+    regularise,
+    relative_errors,
+    resolve_com,
+    sigma_floors,
+    skew,
+    that_vector,
+    validate_common,
+    warn_model_error,
+    warn_status,
+    weighted_solve,
+)
+
+STATUS = {
+    1: "solved: closed-form weighted least squares",
+    -1: "not observable: the observed angular acceleration is below the noise/rounding floor "
+        "(no measurable dynamical response, e.g. an isotropic body or a principal-axis spin "
+        "far from Earth)",
+    -2: "not observable: the design is ill-conditioned in the ratios (formal 1-sigma above "
+        "`std_max`)",
+    -3: "not observable: errors-in-variables regime (the predicted bias from the noise in the "
+        "design exceeds 3 sigma, beyond what the leading-order correction can remove); use a "
+        "longer window, a longer stencil step or method='batch'",
+}
+
+# --------------------------------------------------------------------------- stencil
+
+def spaced_derivative(omega, h, order, spacing):
+    """``omega_dot`` at the samples ``index`` by the ``order`` stencil with step ``spacing h``.
+
+    Returns ``(index (n_d,), omega_dot (n_d, 3), offsets (m,), weights (m,))`` with the positive
+    half of the antisymmetric stencil (``c_{-j} = -c_j``)."""
+    offsets, c = central_difference_coefficients(order)
+    m = order // 2
+    n = omega.shape[0]
+    lo, hi = m * spacing, n - m * spacing
+    if hi - lo < 2:
+        raise EstimationError(f"the window holds {n} samples; the {order + 1}-point stencil with "
+                              f"spacing {spacing} needs more than {2 * m * spacing + 1}")
+    acc = np.zeros((hi - lo, 3))
+    for j, cj in zip(offsets[m + 1:], c[m + 1:]):
+        d = j * spacing
+        acc += cj * (omega[lo + d:hi + d] - omega[lo - d:hi - d])
+    return np.arange(lo, hi), acc / (spacing * h), offsets[m + 1:], c[m + 1:]
+
+
+def auto_spacing(win, h, order, noise_free, trunc_tol, gm):
+    """Largest stencil spacing with ``|K| (k h / tau)^order <= trunc_tol`` (module docstring)."""
+    if noise_free:
+        return 1, None
+    r = np.linalg.norm(win.r_o, axis=1)
+    v = np.linalg.norm(win.v_o, axis=1)
+    w = np.linalg.norm(win.omega, axis=1)
+    with np.errstate(divide="ignore"):
+        tau = float(min(np.min(r / np.maximum(v, 1e-300)), np.min(1.0 / np.maximum(w, 1e-300))))
+    K = abs(truncation_coefficient(order))
+    step = tau * (trunc_tol / K) ** (1.0 / order)
+    k = max(1, int(step // h))
+    k = min(k, max(1, (win.t.size - 3) // (order + 2)))
+    return k, tau
+
+
+# --------------------------------------------------------------------------- engine
+
+def _design(w, wd, r_b, att_var, gm, moments3, B3):
+    """Design rows (n, 3, 6 [+ 7]). ``att_var`` (n,): mean attitude variance per component
+    (rad^2): the torque columns are divided by their mean shrink under random attitude errors,
+    ``E[Y_l(R(e) u)] = exp(-l(l+1) sigma^2 / 2) Y_l(u)`` (degree-l pattern: 1 + 3 sigma^2 for the
+    quadrupole, 1 + 6 sigma^2 for the octupole), removing that second-order bias."""
+    z = np.zeros_like(w)
+    r_b = np.ascontiguousarray(r_b)
+    A6 = euler_design_matrix(np.ascontiguousarray(w), np.ascontiguousarray(wd), r_b, float(gm))
+    if att_var is not None and np.any(att_var):
+        A_tau = euler_design_matrix(z, z, r_b, float(gm))  # -torque columns only
+        A6 = A6 + (3.0 * att_var)[:, None, None] * A_tau
+    if not moments3:
+        return A6
+    D = M3.torque3_design(r_b, gm) @ B3  # (n, 3, 7)
+    if att_var is not None:
+        D = D * (1.0 + 6.0 * att_var)[:, None, None]
+    return np.concatenate([A6, -D], axis=2)
+
+
+def linear(win, *, gm, truth=None, gen=None, seed=None, order=4, spacing="auto",
+           com_offset="fit", moments3=False, moments3_truth=None, trunc_tol=1e-9,
+           snr_min=10.0, std_max=0.01, reweight=2, eiv_correction=True) -> InertiaEstimate:
+    """Engine of ``invert_inertia(method="linear")`` (closed form; module docstring).
+
+    Options
+    -------
+    order : int
+        Stencil order (4: the paper's five-point stencil).
+    spacing : int or "auto"
+        Stencil step in samples (see the module docstring for the automatic choice).
+    com_offset : "fit", None, (3,) or ComOffsetEstimate
+        Centre-of-mass offset used in ``r_B = R^T r_o + c``: "fit" (default) runs the joint
+        orbit + offset fit (:mod:`flybyinv.invert.com_fit`) on the same window; None uses the
+        reference point (the paper; biases the ratios at ~1e-6 near perigee).
+    moments3 : bool
+        Also estimate the seven observable degree-3 moments (``meta['moments3']``).
+    moments3_truth : (10,), optional
+        True ``T3 / Ixx`` (m) for the errors of the moments (their observable part).
+    trunc_tol, snr_min, std_max : float
+        Truncation bound ``|K| (k h / tau)^order`` of the starting spacing (only used for the
+        weights' tensor; ``tau = min(|r|/|v|, 1/|omega|)``); response test (status -1 below
+        ``snr_min`` times the derivative noise); conditioning test (status -2 when a ratio's
+        1-sigma exceeds ``std_max``).
+    reweight : int
+        Reweighting passes (weights depend on the tensor through the gyroscopic and torque
+        terms).
+    eiv_correction : bool
+        Subtract the predicted leading-order errors-in-variables bias (default; off on
+        noise-free data).
+    """
+    t_wall = time.perf_counter()
+    h = check_uniform(win.t)
+    s_r, _s_v, s_a, s_w, noise_free = sigma_floors(win)
+    c, c_source, com_est = resolve_com(win, com_offset, gm)
+    R, s, r_b = geometry(win, c)
+    ctx = _Context(win, h, order, gm, moments3, s, r_b, R, s_w, s_a, s_r)
+    k0, tau = auto_spacing(win, h, order, noise_free, trunc_tol, gm)
+    if spacing != "auto":
+        k0 = int(spacing)
+    # tensor for the weights: unit-weighted solve, then reweighted passes at k0
+    sol = ctx.solve(k0, weights=False)
+    for _ in range(reweight):
+        ctx.set_tensor(sol["x"])
+        sol = ctx.solve(k0)
+    if ctx.maps is None:
+        ctx.set_tensor(sol["x"])
+    ladder = None
+    if spacing == "auto" and not noise_free:
+        # data-driven step: minimise sigma^2 + truncation^2 + (0.1 EIV)^2 over k = 1, 2, 4, ...
+        # (truncation of D_k estimated as (D_2k - D_k) / (2^order - 1); absolute ratio errors)
+        ladder = {}
+        best = None
+        for k in ctx.ladder():
+            cand = ctx.solve(k, diagnostics=True)
+            ladder[k] = cand["score"]
+            if best is None or cand["score"] < best["score"]:
+                best = cand
+            elif cand["score"] > 10.0 * best["score"]:
+                break  # truncation grows as k^order: no later candidate can win
+        k0 = best["k"]
+        sol = best
+    else:
+        sol = ctx.solve(k0, diagnostics=True)
+    k, x, cov, eiv = sol["k"], sol["x"], sol["cov"], sol["eiv"]
+    white, sv, chi2, singular = (sol[key] for key in ("white", "sv", "chi2", "singular"))
+    x_uncorrected = x.copy()
+    if eiv_correction and not noise_free:
+        x = x - eiv
+    idx, wd, S_st = sol["idx"], sol["wd"], sol["S_st"]
+    n_x = x.size
+    ratios = x[:5]
+    sig = np.sqrt(np.clip(np.diag(cov)[:5], 0, None))
+    if singular:
+        sig = np.full(5, np.inf)
+    # response test (as paper_pso): RMS |omega_dot| against the derivative noise floor
+    response = float(np.sqrt(np.mean(np.sum(wd ** 2, axis=1))))
+    floor = float(np.sqrt(np.mean(np.sum(S_st, axis=1))))
+    status = observability_status(sig, response / max(floor, 1e-300), snr_min, std_max,
+                                  singular)
+    if status > 0 and not noise_free and np.any(np.abs(eiv[:5]) > 3.0 * sig):
+        status = -3
+    warn_status(status, STATUS)
+    fs = fit_statistics(white, n_x, stride=order * k + 1, noise_free=noise_free)
+    warn_model_error(fs, "linear")
+    meta = {
+        "window_s": [float(win.t[0]), float(win.t[-1])], "n_samples_window": int(win.t.size),
+        "n_equations": int(idx.size), "time_step_s": h, "stencil_order": order,
+        "stencil_spacing": k, "stencil_step_s": k * h, "dynamical_time_scale_s": tau,
+        "gm": gm, "com_offset_used": None if c is None else c.tolist(),
+        "com_offset_source": c_source, "moments3": None, "singular_values": sv.tolist(),
+        "condition_number": float(1.0 / sv[-1]) if sv[-1] > 0 else math.inf,
+        "sigma": sig.tolist(), "fit": fs, "eiv_bias_predicted": eiv[:5].tolist(),
+        "truncation_bias_estimated": sol["trunc"][:5].tolist(), "spacing_scores": ladder,
+        "eiv_corrected": bool(eiv_correction and not noise_free),
+        "x_uncorrected": x_uncorrected[:5].tolist(),
+        "response_rms_rad_s2": response, "response_floor_rad_s2": floor,
+        "noise_free": noise_free, "covariance_note":
+            "first-order propagation of the observation sigmas, stencil correlation included "
+            "(sandwich); on noise-free data the sigmas are the rounding floor",
+    }
+    if com_est is not None:
+        meta["com_fit"] = {"c": com_est["c"], "sigma_c": com_est["sigma_c"]}
+    if moments3:
+        meta["moments3"] = M3.summarise(x[5:], cov[5:, 5:], moments3_truth)
+    return InertiaEstimate(
+        x=ratios, names=RATIO_NAMES, truth=truth, errors=relative_errors(ratios, truth),
+        fitness=chi2, nit=1 + reweight, nfev=ctx.nsolve, wall_time=time.perf_counter() - t_wall,
+        method="linear", seed=seed, status=status, message=STATUS[status], history_x=ratios[None],
+        history_f=np.array([chi2]), covariance=cov[:5, :5], covariance_reason="", meta=meta)
+
+
+class _Context:
+    """Data of one window and the weighted solve at a given stencil spacing.
+
+    The per-sample noise maps (torque gradient, gyroscopic Jacobian, torque-column gradients)
+    depend on the tensor only through the weights; they are computed once, at the tensor of
+    the first reweighted solve (``set_tensor``), for every sample, and indexed per spacing."""
+
+    def __init__(self, win, h, order, gm, moments3, s, r_b, R, s_w, s_a, s_r):
+        self.win, self.h, self.order, self.gm, self.moments3 = win, h, order, gm, moments3
+        self.s, self.r_b, self.R = s, r_b, R
+        self.s_w, self.s_a, self.s_r = s_w, s_a, s_r
+        self.B3 = M3.observable_basis()
+        self.degree = 3 if moments3 else 2
+        self.nsolve = 0
+        self._cache = {}
+        self.maps = None
+
+    def set_tensor(self, x):
+        """Per-sample maps at the tensor ``x`` (all samples)."""
+        Ihat = inertia_matrix(x[:5])
+        That = that_vector(x[:5], self.B3 @ x[5:] if self.moments3 else None)
+        tau, Gt = torque_and_gradient(self.r_b, That, self.degree, self.gm)
+        w = self.win.omega
+        self.maps = {
+            "Ihat": Ihat, "tau": tau, "Gt": Gt, "Gam": gyro_jacobian(Ihat, w),
+            "Matt": -Gt @ skew(self.s), "Mr": -Gt @ np.swapaxes(self.R, 1, 2),
+            "Gcols": _torque_column_gradients(self.r_b, self.gm, self.moments3, self.B3),
+            "Srb": (np.einsum("kij,kj,klj->kil", skew(self.s), self.s_a ** 2, skew(self.s))
+                    + np.einsum("kji,kj,kjl->kil", self.R, self.s_r ** 2, self.R)),
+        }
+
+    def ladder(self):
+        n, out, k = self.win.t.size, [], 1
+        # the stencil span (order k h) at most a tenth of the window
+        while 10 * self.order * k < n and n - 2 * self.order * k > 10 * (6 + 7 * self.moments3):
+            out.append(k)
+            k *= 2
+        return out or [1]
+
+    def _geometry(self, k):
+        if k not in self._cache:
+            idx, wd, offs, cw = spaced_derivative(self.win.omega, self.h, self.order, k)
+            S_st = np.zeros_like(wd)
+            for j, cj in zip(offs, cw):
+                S_st += cj * cj * (self.s_w[idx + j * k] ** 2 + self.s_w[idx - j * k] ** 2)
+            S_st /= (k * self.h) ** 2
+            att_var = np.mean(self.win.sigma_att[idx] ** 2, axis=1)
+            A = _design(self.win.omega[idx], wd, self.r_b[idx], att_var, self.gm,
+                        self.moments3, self.B3)
+            self._cache = {k: (idx, wd, offs, cw, S_st, A)}  # keep one spacing in memory
+        return self._cache[k]
+
+    def _cov(self, idx, S_st):
+        m = self.maps
+        Ihat, Gam, Matt, Mr = m["Ihat"], m["Gam"][idx], m["Matt"][idx], m["Mr"][idx]
+        C = (np.einsum("ij,kj,lj->kil", Ihat, S_st, Ihat)
+             + np.einsum("kij,kj,klj->kil", Gam, self.s_w[idx] ** 2, Gam)
+             + np.einsum("kij,kj,klj->kil", Matt, self.s_a[idx] ** 2, Matt)
+             + np.einsum("kij,kj,klj->kil", Mr, self.s_r[idx] ** 2, Mr))
+        # second order in the attitude error (~ sigma_att^2 |tau|): the first-order torque error
+        # has no component along one direction, which must not get an unbounded weight
+        a2 = np.sum(self.s_a[idx] ** 2, axis=1) * np.linalg.norm(m["tau"][idx], axis=1)
+        C += (a2 ** 2)[:, None, None] * np.eye(3)
+        return regularise(C)
+
+    def solve(self, k, weights=True, diagnostics=False):
+        idx, wd, offs, cw, S_st, A = self._geometry(k)
+        if not weights or self.maps is None:
+            C = np.einsum("ij,kj->kij", np.eye(3), S_st + (FLOOR_REL * np.abs(wd)).max() ** 2)
+        else:
+            C = self._cov(idx, S_st)
+        x, Hinv, G, white, sv, chi2, singular = weighted_solve(A, C)
+        self.nsolve += 1
+        out = {"k": k, "x": x, "Hinv": Hinv, "white": white, "sv": sv, "chi2": chi2,
+               "singular": singular, "idx": idx, "wd": wd, "S_st": S_st}
+        if not diagnostics:
+            return out
+        m = self.maps
+        Ihat = m["Ihat"]
+        n = self.win.t.size
+        cov = _sandwich(G, Ihat, m["Gam"][idx], m["Matt"][idx], m["Mr"][idx], idx, offs, cw, k,
+                        self.h, self.s_w, self.s_a[idx], self.s_r[idx], n)
+        eiv = _eiv_bias(C, Hinv, Ihat, self.win.omega[idx], S_st, self.s_w[idx], m["Gt"][idx],
+                        m["Gcols"][idx], m["Srb"][idx])
+        # truncation of D_k estimated from D_2k on the samples where it exists
+        trunc = np.zeros(x.size)
+        mm = self.order // 2
+        if n - 2 * mm * 2 * k > 2:
+            idx2, wd2, _, _ = spaced_derivative(self.win.omega, self.h, self.order, 2 * k)
+            d = np.zeros_like(wd)
+            pos = idx2 - idx[0]
+            d[pos] = (wd2 - wd[pos]) / (2 ** self.order - 1)
+            trunc = -np.einsum("kix,ij,kj->x", G, Ihat, d)
+        # absolute errors of the ratios (i.e. relative to Ixx)
+        out.update(cov=cov, eiv=eiv, trunc=trunc, score=float(np.sum(
+            np.diag(cov)[:5] + trunc[:5] ** 2 + (0.1 * eiv[:5]) ** 2)))
+        return out
+
+
+def _torque_column_gradients(r_b, gm, moments3, B3):
+    """``d(torque column)/d r_B`` of each unknown (n, n_x, 3, 3): ratios, then moments."""
+    from ..core.invert.attitude_batch import torque_gradient_columns
+    dC = torque_gradient_columns(np.ascontiguousarray(r_b), 3 if moments3 else 2, gm)
+    cols = [np.einsum("p,kpci->kci", T2_FROM_INERTIA[:, j], dC[:, 4:10]) for j in range(1, 6)]
+    if moments3:
+        cols += [np.einsum("p,kpci->kci", B3[:, l], dC[:, 10:20]) for l in range(B3.shape[1])]
+    return np.stack(cols, axis=1)
+
+
+def _sandwich(G, Ihat, Gam, Matt, Mr, idx, offs, cw, k, h, s_w, s_a_i, s_r_i, n):
+    """``Cov x = sum_s Y_s Sigma_s Y_s^T`` over omega, attitude and position noise."""
+    n_x = G.shape[2]
+    Gf = np.zeros((n, 3, n_x))
+    Gf[idx] = G
+    GI = np.einsum("kix,ij->kjx", Gf, Ihat)  # (Ihat^T G_k) rows: d x / d omega_dot_k
+    Y = np.zeros((n, 3, n_x))                 # Y_s^T: (3, n_x) per omega sample
+    for j, cj in zip(offs, cw):
+        a = cj / (k * h)
+        # sample s enters residual s - jk with +c_j and residual s + jk with -c_j
+        Y[j * k:] += a * GI[:n - j * k]
+        Y[:n - j * k] -= a * GI[j * k:]
+    Y[idx] += np.einsum("kij,kix->kjx", Gam, G)
+    cov = np.einsum("kjx,kj,kjy->xy", Y, s_w ** 2, Y)
+    Ya = np.einsum("kij,kix->kjx", Matt, G)
+    Yr = np.einsum("kij,kix->kjx", Mr, G)
+    cov += np.einsum("kjx,kj,kjy->xy", Ya, s_a_i ** 2, Ya)
+    cov += np.einsum("kjx,kj,kjy->xy", Yr, s_r_i ** 2, Yr)
+    return 0.5 * (cov + cov.T)
+
+
+def _eiv_bias(C, Hinv, Ihat, w_i, S_st, s_w_i, Gt, Gcols, Srb):
+    """Leading errors-in-variables bias ``b = -H^-1 sum_k E[dB_k^T W_k de_k]`` (all unknowns).
+
+    The noise that perturbs the residual ``de`` also perturbs the design columns ``dB``:
+    omega_dot (stencil) in the ``E_j omega_dot`` columns, omega in the gyroscopic columns
+    ``omega × E_j omega``, and r_B (attitude, position) in the torque columns. With
+    ``de = Ihat d omega_dot + Gamma d omega - G_tau d r_B`` and the column derivatives
+    ``E_j``, ``Gamma_j = -[E_j omega]× + [omega]× E_j`` and ``-G_tau,j``::
+
+        E[dB_j^T W de] = tr(E_j W Ihat S) + tr(Gamma_j^T W Gamma S_w) + tr(G_tau,j^T W G_tau S_rB)
+
+    ``Gcols`` (n, n_x, 3, 3) holds ``G_tau,j`` of each unknown's column; ``Srb`` (n, 3, 3) the
+    covariance of r_B.
+    """
+    W = np.linalg.inv(C)
+    n_x = Hinv.shape[0]
+    g = np.zeros(n_x)
+    WI = W @ Ihat
+    Gam = gyro_jacobian(Ihat, w_i)
+    WGam = W @ Gam
+    WGt = W @ Gt
+    for j in range(n_x):
+        if j < 5:
+            E = np.zeros((3, 3))
+            a, b = _COMPS[j]
+            E[a, b] = E[b, a] = 1.0
+            # tr(E W Ihat S) with S diagonal
+            g[j] += np.sum(np.einsum("ij,kji->k", E, WI * S_st[:, None, :]))
+            Ew = w_i @ E.T
+            Gj = -skew(Ew) + skew(w_i) @ E
+            g[j] += np.sum(np.einsum("kij,kij,kj->k", Gj, WGam, s_w_i ** 2))
+        g[j] += np.sum(np.einsum("kij,kil,klj->k", Gcols[:, j], WGt, Srb))
+    return -(Hinv @ g)
+
+
+_COMPS = {0: (1, 1), 1: (2, 2), 2: (0, 1), 3: (0, 2), 4: (1, 2)}
+
+
+def validate_options(options, truth):
+    """Options of ``invert_inertia(method="linear")``."""
+    validate_common(options, truth)
+    sp = options.get("spacing", "auto")
+    if sp != "auto" and (isinstance(sp, bool) or not isinstance(sp, (int, np.integer)) or sp < 1):
+        raise EstimationError(f"`spacing` must be 'auto' or an integer >= 1 (samples), got {sp!r}")
+    tt = options.get("trunc_tol", 1e-9)
+    if not (isinstance(tt, (int, float)) and tt > 0):
+        raise EstimationError(f"`trunc_tol` must be > 0, got {tt!r}")
+    rw = options.get("reweight", 2)
+    if isinstance(rw, bool) or not isinstance(rw, (int, np.integer)) or rw < 0:
+        raise EstimationError(f"`reweight` must be an integer >= 0, got {rw!r}")

@@ -1,0 +1,231 @@
+"""Weighted least-squares helpers shared by the issue-4 estimators (linear, integral, batch,
+joint): observation sigmas with a rounding floor, the homogeneous weighted solve with ``Ixx = 1``,
+fit statistics and the model-error warning, observability status, small vector helpers.
+
+Conventions as design.md: tensor normalised to ``Ixx = 1``, ratios ``[Iyy, Izz, Ixy, Ixz, Iyz]``,
+``That`` the normalised inertia integrals of :mod:`flybyinv.core.invert.attitude_batch`.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+from scipy import stats
+
+from ..core.invert.attitude_batch import T2_FROM_INERTIA
+from ..core.rotation import quats_to_matrices
+from ..errors import EstimationError, ObservabilityWarning
+
+FLOOR_REL = 1e-15
+"""Relative sigma floor (omega, position) and absolute floor (rad, attitude) used as weights on
+noise-free data."""
+
+
+class ModelErrorWarning(UserWarning):
+    """The fit statistics (reduced chi-square, binned residual means) reject the model: a
+    systematic residual remains (e.g. the octupole torque near perigee without ``moments3``)."""
+
+
+def skew(v):
+    """(n, 3, 3) cross-product matrices ``[v]×`` of (n, 3) vectors."""
+    S = np.zeros(v.shape[:-1] + (3, 3))
+    S[..., 0, 1], S[..., 0, 2] = -v[..., 2], v[..., 1]
+    S[..., 1, 0], S[..., 1, 2] = v[..., 2], -v[..., 0]
+    S[..., 2, 0], S[..., 2, 1] = -v[..., 1], v[..., 0]
+    return S
+
+
+def sigma_floors(win):
+    """Observation sigmas with the rounding floor (noise-free data still get finite weights).
+
+    Returns ``(s_r, s_v, s_att, s_w, noise_free)``, each (n, 3)."""
+    nr = np.linalg.norm(win.r_o, axis=1)[:, None]
+    nv = np.linalg.norm(win.v_o, axis=1)[:, None]
+    nw = np.linalg.norm(win.omega, axis=1)[:, None]
+    s_r = np.maximum(win.sigma_r, FLOOR_REL * nr)
+    s_v = np.maximum(win.sigma_v, FLOOR_REL * nv)
+    s_a = np.maximum(win.sigma_att, FLOOR_REL)
+    s_w = np.maximum(win.sigma_omega, FLOOR_REL * np.maximum(nw, 1e-300))
+    noise_free = not (np.any(win.sigma_omega) or np.any(win.sigma_att) or np.any(win.sigma_r))
+    return s_r, s_v, s_a, s_w, noise_free
+
+
+def inertia_matrix(x5) -> np.ndarray:
+    """Normalised tensor from the ratios ``[Iyy, Izz, Ixy, Ixz, Iyz]``."""
+    yy, zz, xy, xz, yz = x5
+    return np.array([[1.0, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+
+def that_vector(x5, m10=None) -> np.ndarray:
+    """Normalised integrals (20,): degree 2 from the ratios, degree 3 = ``m10`` (m) or 0."""
+    T = np.zeros(20)
+    T[4:10] = T2_FROM_INERTIA @ np.r_[1.0, x5]
+    if m10 is not None:
+        T[10:20] = m10
+    return T
+
+
+def com_vector(com_offset):
+    """(3,) offset from a vector or a ComOffsetEstimate-like object (``.x``)."""
+    return np.asarray(getattr(com_offset, "x", com_offset), dtype=float)
+
+
+def weighted_solve(A, C):
+    """Homogeneous weighted least squares with ``p[0] = 1``.
+
+    Parameters
+    ----------
+    A : ndarray (m, 3, P)
+        Equation rows; column 0 multiplies ``Ixx = 1``.
+    C : ndarray (m, 3, 3)
+        Covariance of each equation's residual (weights ``W = C^-1``).
+
+    Returns
+    -------
+    x (P - 1,), Hinv (P-1, P-1), G (m, 3, P-1) = W B H^-1, white residuals (m, 3),
+    singular values of the column-scaled whitened design, chi2.
+    """
+    L = np.linalg.cholesky(C)
+    Aw = np.linalg.solve(L, A)  # L^-1 A  (whitening)
+    B = Aw[:, :, 1:].reshape(-1, A.shape[2] - 1)
+    a = Aw[:, :, 0].reshape(-1)
+    scale = np.linalg.norm(B, axis=0)
+    scale[scale == 0] = 1.0
+    P1 = B.shape[1]
+    # QR of [B/scale | a] first (rows >> columns), then the SVD of the small triangle
+    Rf = np.linalg.qr(np.column_stack([B / scale, a]), mode="r")
+    Rf = np.vstack([Rf, np.zeros((max(0, P1 + 1 - Rf.shape[0]), P1 + 1))])
+    U, s, Vt = np.linalg.svd(Rf[:P1, :P1])
+    tiny = s[0] * 1e-14 if s.size else 0.0
+    inv_s = np.where(s > tiny, 1.0 / np.where(s > 0, s, 1.0), 0.0)
+    xs = -(Vt.T * inv_s) @ (U.T @ Rf[:P1, P1])
+    x = xs / scale
+    Hinv = ((Vt.T * inv_s ** 2) @ Vt) / np.outer(scale, scale)
+    # G_k = W_k B_k H^-1 = L_k^-T (L_k^-1 B_k) H^-1
+    Bw = Aw[:, :, 1:]
+    G = np.linalg.solve(np.swapaxes(L, 1, 2), Bw @ Hinv)
+    white = (Bw @ x + Aw[:, :, 0])
+    chi2 = float(np.sum(white ** 2))
+    sv = s / s[0] if s.size and s[0] > 0 else s
+    return x, Hinv, G, white, sv, chi2, bool(np.any(s <= tiny))
+
+
+def regularise(C):
+    """Add a relative jitter of 1e-12 of the trace: keeps rank-deficient per-equation covariances
+    (e.g. attitude noise alone, whose torque error has no component along r_B) invertible."""
+    tr = np.trace(C, axis1=1, axis2=2)[:, None, None]
+    return C + (1e-12 * tr + 1e-300) * np.eye(3)
+
+
+def fit_statistics(white, n_params, *, stride=1, n_bins=20, noise_free=False,
+                   p_threshold=1e-6) -> dict:
+    """Goodness of fit from whitened residuals (m, d) in time order.
+
+    ``chi2_reduced`` uses all residuals; the structure tests use every ``stride``-th equation
+    (independent ones) — the binned test compares the mean whitened residual of ``n_bins``
+    consecutive blocks with its N(0, 1/n) law (a model error leaves smooth, same-signed
+    residuals), the lag-1 autocorrelation with its 1/sqrt(n) scatter. ``model_error_suspected``
+    when the binned test or chi-square rejects at ``p_threshold`` (never on noise-free data,
+    whose "noise" is rounding and truncation).
+    """
+    m, d = white.shape
+    dof = max(m * d - n_params, 1)
+    chi2 = float(np.sum(white ** 2))
+    out = {"chi2": chi2, "dof": dof, "chi2_reduced": chi2 / dof}
+    sub = white[::stride]
+    nb = max(1, min(n_bins, sub.shape[0] // 10))
+    blocks = np.array_split(sub, nb)
+    z = np.array([b.mean(axis=0) * math.sqrt(b.shape[0]) for b in blocks])
+    bchi2 = float(np.sum(z ** 2))
+    out["binned_chi2"] = bchi2
+    out["binned_dof"] = int(z.size)
+    out["binned_pvalue"] = float(stats.chi2.sf(bchi2, z.size))
+    if sub.shape[0] > 2:
+        num = np.sum(sub[1:] * sub[:-1])
+        den = np.sum(sub * sub)
+        out["lag1_autocorrelation"] = float(num / den) if den > 0 else 0.0
+        out["lag1_sigma"] = 1.0 / math.sqrt(sub.shape[0] * d)
+    # chi-square p-value for the (approximately) chi2(dof) statistic: normal approximation
+    zc = (chi2 - dof) / math.sqrt(2.0 * dof)
+    out["chi2_z"] = float(zc)
+    suspect = (out["binned_pvalue"] < p_threshold) or (stride == 1 and zc > 5.0)
+    out["model_error_suspected"] = bool(suspect and not noise_free)
+    out["noise_free"] = bool(noise_free)
+    return out
+
+
+def relative_errors(x, truth):
+    if truth is None:
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(truth != 0, (x - truth) / np.abs(truth), np.nan)
+
+
+def observability_status(sigma5, response_snr, snr_min, std_max, singular) -> int:
+    if not response_snr > snr_min:
+        return -1
+    if singular or np.any(~(sigma5 <= std_max)):
+        return -2
+    return 1
+
+
+def warn_status(status, table, what="inertia ratios"):
+    if status < 0:
+        warnings.warn(f"{what}: {table[status]}", ObservabilityWarning, stacklevel=4)
+
+
+def warn_model_error(fitstats, method):
+    if fitstats.get("model_error_suspected"):
+        warnings.warn(f"{method}: fit statistics reject the model (reduced chi-square "
+                      f"{fitstats['chi2_reduced']:.3g}, binned-residual p = "
+                      f"{fitstats['binned_pvalue']:.2g}); a torque term is missing "
+                      "(try moments3=True) or the noise model is wrong", ModelErrorWarning,
+                      stacklevel=4)
+
+
+def resolve_com(win, com_offset, gm):
+    """``com_offset`` option -> ((3,) vector or None, description, joint-fit estimate or None)."""
+    if com_offset is None:
+        return None, "none (reference point used as centre of mass, as the paper)", None
+    if isinstance(com_offset, str):  # "fit"
+        from .com_fit import joint_fit
+        est = joint_fit(win, gm=gm)
+        return np.array(est["c"]), "joint fit of [r_c(t0), v_c(t0), c] on the same window", est
+    return com_vector(com_offset), "given", None
+
+
+def geometry(win, c):
+    """Rotation matrices R (n, 3, 3), ``s = R^T r_o`` and ``r_B = s + c`` (n, 3)."""
+    R = quats_to_matrices(np.ascontiguousarray(win.q))
+    s = np.einsum("kji,kj->ki", R, win.r_o)
+    r_b = s if c is None else s + c
+    return R, np.ascontiguousarray(s), np.ascontiguousarray(r_b)
+
+
+def gyro_jacobian(Ihat, w):
+    """``d(omega × Ihat omega)/d omega = -[Ihat omega]× + [omega]× Ihat`` (n, 3, 3)."""
+    return -skew(w @ Ihat.T) + skew(w) @ Ihat
+
+
+def validate_common(options, truth):
+    """Options shared by linear / integral / batch."""
+    for name in ("snr_min", "std_max"):
+        if name in options:
+            v = options[name]
+            if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v) and v > 0):
+                raise EstimationError(f"`{name}` must be a finite number > 0, got {v!r}")
+    if not isinstance(options.get("moments3", False), (bool, np.bool_)):
+        raise EstimationError(f"`moments3` must be True or False, got "
+                              f"{options.get('moments3')!r}")
+    c = options.get("com_offset", "fit")
+    if isinstance(c, str):
+        if c != "fit":
+            raise EstimationError(f"`com_offset` must be 'fit', None, a (3,) vector in B (m) or "
+                                  f"a ComOffsetEstimate, got {c!r}")
+    elif c is not None:
+        v = np.asarray(getattr(c, "x", c), dtype=float)
+        if v.shape != (3,) or not np.all(np.isfinite(v)):
+            raise EstimationError(f"`com_offset` must be a finite (3,) vector in B (m), got "
+                                  f"{c!r}")
