@@ -63,3 +63,18 @@ def flyby_obs(flyby_body):
 def t_perigee():
     from flybyinv.dynamics import flyby_initial_orbit, time_of_perigee
     return time_of_perigee(*flyby_initial_orbit(5.2504e8, 5029.0, S.PERIGEE, S.GM), S.GM)
+
+
+@pytest.fixture(scope="session")
+def rubble():
+    """The paper's rubble-pile Apophis (5000 points), 1.2e5 s from the paper's start (perigee
+    at ~100,298 s); truth: degree-4 mass moments, coupled orbit, RK4 5 s. Shared by the
+    issue-4 estimator tests (simulated once per session). Returns ``(sim, perigee_time)``."""
+    from flybyinv.dynamics import time_of_perigee
+    from flybyinv.scenarios import load_scenario, simulate
+    sc = load_scenario("paper-apophis-rubble-pile").replace(
+        body={"n_points": 5000}, propagation={"duration": 1.2e5},
+        observation={"window": [0.0, 1.2e5]})
+    sim = simulate(sc)
+    tp = time_of_perigee(np.array(sim.trajectory.r_c[0]), np.array(sim.trajectory.v_c[0]), S.GM)
+    return sim, 5.0 * round(tp / 5.0)

@@ -14,30 +14,6 @@ GM = S.GM
 BOX = np.array([[-300.0, 300.0], [-150.0, 150.0], [-120.0, 120.0]])
 
 
-@pytest.fixture(scope="module", autouse=True)
-def issue4_methods():
-    saved = dict(inv.INERTIA_METHODS), dict(inv.COM_METHODS)
-    from flybyinv.invert import methods
-    methods.register()
-    yield
-    inv.INERTIA_METHODS.clear()
-    inv.INERTIA_METHODS.update(saved[0])
-    inv.COM_METHODS.clear()
-    inv.COM_METHODS.update(saved[1])
-
-
-@pytest.fixture(scope="module")
-def rubble():
-    from flybyinv.dynamics import time_of_perigee
-    from flybyinv.scenarios import load_scenario, simulate
-    sc = load_scenario("paper-apophis-rubble-pile").replace(
-        body={"n_points": 5000}, propagation={"duration": 1.2e5},
-        observation={"window": [0.0, 1.2e5]})
-    sim = simulate(sc)
-    tp = time_of_perigee(np.array(sim.trajectory.r_c[0]), np.array(sim.trajectory.v_c[0]), GM)
-    return sim, 5.0 * round(tp / 5.0)
-
-
 def _obs(sim, window, noise=None, seed=0, cadence=None):
     return observe(sim.trajectory, sim.body.com_offset, window=window, cadence=cadence,
                    noise=NoiseModel.none() if noise is None else noise, rng=seed,

@@ -16,18 +16,6 @@ from flybyinv.observe.noise import apply_noise
 GM = S.GM
 
 
-@pytest.fixture(scope="module", autouse=True)
-def issue4_methods():
-    saved = dict(inv.INERTIA_METHODS), dict(inv.COM_METHODS)
-    from flybyinv.invert import methods
-    methods.register()
-    yield
-    inv.INERTIA_METHODS.clear()
-    inv.INERTIA_METHODS.update(saved[0])
-    inv.COM_METHODS.clear()
-    inv.COM_METHODS.update(saved[1])
-
-
 def _noisy(obs, seed):
     (r, v, q, w), (sr, sv, sa, sw) = apply_noise(NoiseModel.paper_baseline(), obs.r_o, obs.v_o,
                                                 obs.q, obs.omega, np.random.default_rng(seed))

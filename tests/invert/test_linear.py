@@ -19,34 +19,6 @@ from flybyinv.observe.noise import apply_noise
 GM = S.GM
 
 
-@pytest.fixture(scope="module", autouse=True)
-def issue4_methods():
-    """Register the issue-4 methods for this module only, restoring the registries after
-    (test_frontend checks the registry holds just the paper's methods)."""
-    saved = dict(inv.INERTIA_METHODS), dict(inv.COM_METHODS)
-    from flybyinv.invert import methods
-    methods.register()
-    yield
-    inv.INERTIA_METHODS.clear()
-    inv.INERTIA_METHODS.update(saved[0])
-    inv.COM_METHODS.clear()
-    inv.COM_METHODS.update(saved[1])
-
-
-@pytest.fixture(scope="module")
-def rubble():
-    """The paper's rubble-pile Apophis (5000 points), 1.2e5 s from the paper's start (perigee
-    at ~100,298 s); truth: degree-4 mass moments, coupled orbit, RK4 5 s."""
-    from flybyinv.dynamics import time_of_perigee
-    from flybyinv.scenarios import load_scenario, simulate
-    sc = load_scenario("paper-apophis-rubble-pile").replace(
-        body={"n_points": 5000}, propagation={"duration": 1.2e5},
-        observation={"window": [0.0, 1.2e5]})
-    sim = simulate(sc)
-    tp = time_of_perigee(np.array(sim.trajectory.r_c[0]), np.array(sim.trajectory.v_c[0]), GM)
-    return sim, 5.0 * round(tp / 5.0)
-
-
 def _obs(sim, window, noise=None, seed=0):
     return observe(sim.trajectory, sim.body.com_offset, window=window,
                    noise=NoiseModel.none() if noise is None else noise, rng=seed,
