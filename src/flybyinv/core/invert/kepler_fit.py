@@ -75,7 +75,8 @@ def solve_universal_anomaly(r0n, sigma0, alpha, sqmu, dt, chi):
 
 
 @jit
-def _orbit_scalars(r0, v0, gm):
+def orbit_scalars(r0, v0, gm):
+    """``(|r0|, sqrt(GM), sigma0 = r0.v0/sqrt(GM), alpha = 1/a)`` of a two-body state."""
     r0n = math.sqrt(r0[0] ** 2 + r0[1] ** 2 + r0[2] ** 2)
     sqmu = math.sqrt(gm)
     sigma0 = (r0[0] * v0[0] + r0[1] * v0[1] + r0[2] * v0[2]) / sqmu
@@ -87,7 +88,7 @@ def _orbit_scalars(r0, v0, gm):
 def universal_anomalies(r0, v0, dt, gm):
     """Universal anomalies ``chi_k`` (sqrt(m)) at the offsets ``dt`` (n,) s, increasing from 0,
     each Newton solve warm-started from the previous one (``dchi/dt = sqrt(mu)/|r|``)."""
-    r0n, sqmu, sigma0, alpha = _orbit_scalars(r0, v0, gm)
+    r0n, sqmu, sigma0, alpha = orbit_scalars(r0, v0, gm)
     n = dt.shape[0]
     chi_out = np.empty(n)
     chi, rr, t_prev = 0.0, r0n, 0.0
@@ -117,7 +118,7 @@ def _initial_state(rho, r_o0, v_o0, R0, w0):
 def _residual_sum(rho, dt, r_o, v_o, Rm, omega, chi_ref, chi_grad, gm, out):
     """J(rho) of Eq. 16; fills ``out`` (n, 3) with the residuals when it has n rows."""
     r0, v0 = _initial_state(rho, r_o[0], v_o[0], Rm[0], omega[0])
-    r0n, sqmu, sigma0, alpha = _orbit_scalars(r0, v0, gm)
+    r0n, sqmu, sigma0, alpha = orbit_scalars(r0, v0, gm)
     keep = out.shape[0] == dt.shape[0]
     total = 0.0
     for k in range(dt.shape[0]):

@@ -13,16 +13,7 @@ import math
 import numpy as np
 
 from .._jit import jit, prange
-from .kepler_fit import solve_universal_anomaly
-
-
-@jit
-def _scalars(r0, v0, gm):
-    r0n = math.sqrt(r0[0] ** 2 + r0[1] ** 2 + r0[2] ** 2)
-    sqmu = math.sqrt(gm)
-    sigma0 = (r0[0] * v0[0] + r0[1] * v0[1] + r0[2] * v0[2]) / sqmu
-    alpha = 2.0 / r0n - (v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2) / gm
-    return r0n, sqmu, sigma0, alpha
+from .kepler_fit import orbit_scalars, solve_universal_anomaly
 
 
 @jit
@@ -48,7 +39,7 @@ def kepler_arc(r0, v0, dt, gm):
     r = np.empty((n, 3))
     v = np.empty((n, 3))
     chi_out = np.empty(n)
-    r0n, sqmu, sigma0, alpha = _scalars(r0, v0, gm)
+    r0n, sqmu, sigma0, alpha = orbit_scalars(r0, v0, gm)
     chi, rr, t_prev = 0.0, r0n, 0.0
     for k in range(n):
         guess = chi + sqmu * (dt[k] - t_prev) / rr
@@ -69,7 +60,7 @@ def kepler_perturbed(r0, v0, dt, gm, delta, chi_ref):
     for j in prange(m):
         rj = r0 + delta[j, 0:3]
         vj = v0 + delta[j, 3:6]
-        r0n, sqmu, sigma0, alpha = _scalars(rj, vj, gm)
+        r0n, sqmu, sigma0, alpha = orbit_scalars(rj, vj, gm)
         for k in range(n):
             _state(rj, vj, r0n, sqmu, sigma0, alpha, dt[k], chi_ref[k], r[j, k], v[j, k])
     return r, v
