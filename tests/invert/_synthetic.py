@@ -106,3 +106,15 @@ def simulate(t, *, inertia=None, com=COM, r0=None, v0=None, omega0=OMEGA0,
     return SyntheticObs(t=np.asarray(t, float), r_o=r_o, v_o=v_o, q=q, omega=w, sigma_r=z,
                         sigma_v=z, sigma_att=z, sigma_omega=z, r_c=r_c, v_c=v_c,
                         meta={"gm": gm, "inertia": I, "com_offset": c})
+
+
+def with_noise(obs, seed, noise=None):
+    """``obs`` (a SyntheticObs) with the paper's baseline noise (or ``noise``), seeded."""
+    from flybyinv.observe import NoiseModel
+    from flybyinv.observe.noise import apply_noise
+
+    noise = NoiseModel.paper_baseline() if noise is None else noise
+    (r, v, q, w), (sr, sv, sa, sw) = apply_noise(noise, obs.r_o, obs.v_o, obs.q, obs.omega,
+                                                np.random.default_rng(seed))
+    return SyntheticObs(t=obs.t, r_o=r, v_o=v, q=q, omega=w, sigma_r=sr, sigma_v=sv,
+                        sigma_att=sa, sigma_omega=sw, r_c=obs.r_c, v_c=obs.v_c, meta=obs.meta)

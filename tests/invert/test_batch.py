@@ -112,12 +112,7 @@ def test_missing_octupole_is_flagged(rubble):
 def test_sphere_is_not_observable():
     t = np.arange(0.0, 2000.0 + 1.0, 5.0)
     clean = S.simulate(t, inertia=np.eye(3) * 1e15, t_before=1000.0)
-    from flybyinv.observe.noise import apply_noise
-    (r, v, q, w), (sr, sv, sa, sw) = apply_noise(NoiseModel.paper_baseline(), clean.r_o,
-                                                clean.v_o, clean.q, clean.omega,
-                                                np.random.default_rng(0))
-    obs = S.SyntheticObs(t=t, r_o=r, v_o=v, q=q, omega=w, sigma_r=sr, sigma_v=sv, sigma_att=sa,
-                         sigma_omega=sw, r_c=clean.r_c, v_c=clean.v_c, meta=clean.meta)
+    obs = S.with_noise(clean, 0)
     with pytest.warns(ObservabilityWarning, match="not observable"):
         est = inv.invert_inertia(obs, method="batch", start=np.array([1.0, 1.0, 0, 0, 0]))
     assert est.status == -1

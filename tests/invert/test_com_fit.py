@@ -85,14 +85,9 @@ def test_non_rotating_body_offset_is_not_observable():
     # no rotation: R c is a constant vector; only the gravity gradient (a constant shift is not
     # a Kepler orbit) tells it from r_c(t0): ~1e-3 m of signal over 4000 s at 6e8 m, against
     # ~60 m position noise -> formal sigma far beyond the box: status -2
-    from flybyinv.observe.noise import apply_noise
     t = np.arange(0.0, 4000.0 + 1.0, 20.0)
     clean = S.simulate(t, inertia=np.eye(3) * 1e15, omega0=np.zeros(3), t_before=1.0e5)
-    (r, v, q, w), (sr, sv, sa, sw) = apply_noise(NoiseModel.paper_baseline(), clean.r_o,
-                                                clean.v_o, clean.q, clean.omega,
-                                                np.random.default_rng(0))
-    obs = S.SyntheticObs(t=t, r_o=r, v_o=v, q=q, omega=w, sigma_r=sr, sigma_v=sv, sigma_att=sa,
-                         sigma_omega=sw, r_c=clean.r_c, v_c=clean.v_c, meta=clean.meta)
+    obs = S.with_noise(clean, 0)
     with pytest.warns(ObservabilityWarning, match="not observable"):
         est = joint(observation_window(obs, None), gm=GM, bounds=BOX)
     assert est.status == -2

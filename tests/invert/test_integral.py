@@ -10,17 +10,9 @@ from flybyinv.errors import EstimationError, ObservabilityWarning
 from flybyinv.invert import moments3 as M3
 from flybyinv.invert._validate import observation_window
 from flybyinv.invert.integral import integral, simpson_weights
-from flybyinv.observe import NoiseModel, observe
-from flybyinv.observe.noise import apply_noise
+from flybyinv.observe import observe
 
 GM = S.GM
-
-
-def _noisy(obs, seed):
-    (r, v, q, w), (sr, sv, sa, sw) = apply_noise(NoiseModel.paper_baseline(), obs.r_o, obs.v_o,
-                                                obs.q, obs.omega, np.random.default_rng(seed))
-    return S.SyntheticObs(t=obs.t, r_o=r, v_o=v, q=q, omega=w, sigma_r=sr, sigma_v=sv,
-                          sigma_att=sa, sigma_omega=sw, r_c=obs.r_c, v_c=obs.v_c, meta=obs.meta)
 
 
 def test_simpson_weights_integrate_cubics_exactly():
@@ -58,7 +50,7 @@ def test_scatter_matches_formal_sigma(scipy_perigee):
     truth = normalised_ratios(S.ellipsoid_inertia())
     err, sig = [], []
     for seed in range(16):
-        est = integral(observation_window(_noisy(scipy_perigee, seed), None), gm=GM,
+        est = integral(observation_window(S.with_noise(scipy_perigee, seed), None), gm=GM,
                        com_offset=S.COM)
         err.append(est.x - truth)
         sig.append(np.sqrt(np.diag(est.covariance)))
@@ -70,7 +62,7 @@ def test_scatter_matches_formal_sigma(scipy_perigee):
 
 def test_sphere_not_observable_and_options(scipy_perigee):
     t = np.arange(0.0, 4000.0 + 1.0, 5.0)
-    obs = _noisy(S.simulate(t, inertia=np.eye(3) * 1e15, t_before=2000.0), 0)
+    obs = S.with_noise(S.simulate(t, inertia=np.eye(3) * 1e15, t_before=2000.0), 0)
     with pytest.warns(ObservabilityWarning, match="not observable"):
         est = inv.invert_inertia(obs, method="integral", com_offset=S.COM)
     assert est.status == -1

@@ -14,7 +14,6 @@ from flybyinv.invert import moments3 as M3
 from flybyinv.invert._validate import observation_window
 from flybyinv.invert.linear import ModelErrorWarning, linear, spaced_derivative
 from flybyinv.observe import NoiseModel, observe
-from flybyinv.observe.noise import apply_noise
 
 GM = S.GM
 
@@ -23,15 +22,6 @@ def _obs(sim, window, noise=None, seed=0):
     return observe(sim.trajectory, sim.body.com_offset, window=window,
                    noise=NoiseModel.none() if noise is None else noise, rng=seed,
                    meta={"gm": GM})
-
-
-def _noisy(obs, seed, noise=None):
-    """The scipy fixture with the paper's baseline noise (relative, design.md)."""
-    noise = NoiseModel.paper_baseline() if noise is None else noise
-    (r, v, q, w), (sr, sv, sa, sw) = apply_noise(noise, obs.r_o, obs.v_o, obs.q, obs.omega,
-                                                np.random.default_rng(seed))
-    return S.SyntheticObs(t=obs.t, r_o=r, v_o=v, q=q, omega=w, sigma_r=sr, sigma_v=sv,
-                          sigma_att=sa, sigma_omega=sw, r_c=obs.r_c, v_c=obs.v_c, meta=obs.meta)
 
 
 def _truth_ratios():
@@ -132,7 +122,7 @@ def noisy_draws(scipy_perigee):
     truth = _truth_ratios()
     ests = []
     for seed in range(16):
-        win = observation_window(_noisy(scipy_perigee, seed), None)
+        win = observation_window(S.with_noise(scipy_perigee, seed), None)
         ests.append(linear(win, gm=GM, truth=truth, com_offset=S.COM))
     return truth, ests
 
@@ -162,7 +152,7 @@ def test_spacing_choice_and_errors_in_variables(noisy_draws, scipy_perigee):
     noise = NoiseModel(angular_velocity=1e-6)
     unc, corrected, pred = [], [], None
     for seed in range(16):
-        win = observation_window(_noisy(scipy_perigee, seed, noise), None)
+        win = observation_window(S.with_noise(scipy_perigee, seed, noise), None)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ObservabilityWarning)  # bias > 3 sigma: status -3
             e = linear(win, gm=GM, com_offset=S.COM, spacing=1)
@@ -182,7 +172,7 @@ def test_spacing_choice_and_errors_in_variables(noisy_draws, scipy_perigee):
 def test_sphere_is_not_observable():
     # isotropic body: no torque, no precession, omega constant -> status -1 and a warning
     t = np.arange(0.0, 4000.0 + 1.0, 5.0)
-    obs = _noisy(S.simulate(t, inertia=np.eye(3) * 1e15, t_before=2000.0), 0)
+    obs = S.with_noise(S.simulate(t, inertia=np.eye(3) * 1e15, t_before=2000.0), 0)
     with pytest.warns(ObservabilityWarning, match="not observable"):
         est = inv.invert_inertia(obs, method="linear", com_offset=S.COM)
     assert est.status == -1 and not est.success
@@ -197,7 +187,7 @@ def test_principal_axis_spin_far_from_earth_is_not_observable():
     t = np.arange(0.0, 4000.0 + 1.0, 5.0)
     clean = S.simulate(t, omega0=5.82e-5 * axis, t_before=1.0e5)
     with pytest.warns(ObservabilityWarning):
-        est = linear(observation_window(_noisy(clean, 1), None), gm=GM, com_offset=S.COM)
+        est = linear(observation_window(S.with_noise(clean, 1), None), gm=GM, com_offset=S.COM)
     assert est.status < 0
 
 
