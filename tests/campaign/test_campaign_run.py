@@ -44,8 +44,17 @@ def test_dask_local_cluster_gives_the_reference_store(reference_store, tiny, tmp
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
         r = run_campaign(tiny, tmp_path / "dask.sqlite", executor=client, progress=False)
+        # every worker that ran a draw has glibc's thresholds back (the nanny's
+        # MALLOC_TRIM_THRESHOLD_ froze them: 1.5x slower draws, bench/bench_campaign.py)
+        tuned = client.run(_allocator_tuned)
     assert (r.executor, r.ran) == ("dask", 6)
     assert store_content(tmp_path / "dask.sqlite") == store_content(reference_store)
+    assert any(tuned.values()) and all(v in (True, None) for v in tuned.values()), tuned
+
+
+def _allocator_tuned():
+    from flybyinv import _worker_env
+    return _worker_env._TUNED[0] if _worker_env._TUNED else None
 
 
 def test_sigkill_partway_then_resume_matches_an_uninterrupted_run(tiny, tmp_path):

@@ -78,17 +78,11 @@ def _draws(clean, family, method):
     return est, errors, covs
 
 
-LINEAR_XFAIL = pytest.mark.xfail(strict=True, reason=(
-    "linear: the marginal sigmas are conservative (std/sigma 0.79-0.97 on this case) but the "
-    "covariance's correlations are not (Q/dof = 1.52 on 250 dof): a well-determined "
-    "combination of the ratios scatters ~1.2x more than claimed; open (docs/method-notes.md)"))
 SLOW = ("batch",)
 
 
 def _case(family, method):
     marks = [pytest.mark.slow] if method in SLOW else []
-    if (family, method) == ("inertia", "linear"):
-        marks.append(LINEAR_XFAIL)
     return pytest.param(family, method, marks=marks)
 
 

@@ -225,3 +225,92 @@ def test_model_error_warning_class_is_a_user_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert ModelErrorWarning.__doc__
+
+
+# ----------------------------------------------------------------- honest sigma (issue 7)
+
+def test_shrunk_bias_removes_noise_and_keeps_a_real_bias():
+    """Positive-part James-Stein on 5-vectors: a pure-noise estimate keeps on average
+    E[(z^2 - 3)_+^2 / z^2] = 1.40 (z^2 ~ chi2(5), by quadrature) of its whitened squared norm,
+    against 5 for the raw outer product (2000 seeded draws: sampling error of the mean ~0.05,
+    so < 1.6 is > 4 of them); a 20-sigma bias is kept to > 95 % (1 - 3/400 ~ 0.99)."""
+    from flybyinv.invert.inertia.linear_errors import shrunk_bias
+    rng = np.random.default_rng(7)
+    cov = np.diag([1.0, 4.0, 0.25, 1.0, 9.0])
+    L = np.linalg.cholesky(cov)
+    kept = [float(np.sum(np.linalg.solve(L, shrunk_bias(L @ rng.standard_normal(5), cov)) ** 2))
+            for _ in range(2000)]
+    assert 1.2 < np.mean(kept) < 1.6  # raw outer product: 5.0 in these units
+    big = 20.0 * np.sqrt(np.diag(cov))
+    assert np.all(shrunk_bias(big, cov) / big > 0.95)
+    assert np.all(shrunk_bias(np.zeros(5), cov) == 0)
+
+
+def test_offset_uncertainty_enters_the_covariance(scipy_perigee):
+    """The joint-fit offset's sigma reaches the ratios (consider covariance); a given bare vector
+    is taken as exact (no consider term)."""
+    obs = S.with_noise(scipy_perigee, 11)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fit = inv.invert_inertia(obs, method="linear")
+        given = inv.invert_inertia(obs, method="linear", com_offset=S.COM)
+    cons = fit.meta["com_offset_consider"]
+    assert cons is not None and all(s > 0 for s in cons["sigma_ratios_from_c"])
+    assert given.meta["com_offset_consider"] is None
+    # with the consider term the sigma is at least the noise-only one
+    assert np.all(np.sqrt(np.diag(fit.covariance)) >= np.array(fit.meta["sigma_noise_only"]))
+
+
+def test_attitude_only_noise_warns_that_sigma_is_a_model_estimate(scipy_perigee):
+    """Noise-free omega, attitude noise 1e-4 rad: the fit leans on the torque direction that is
+    insensitive to attitude errors to first order, and its sigma rests on the second-order model
+    (measured share 0.64 here; calibration 1.5-1.8x optimistic): it must say so."""
+    noise = NoiseModel(position=0, velocity=0, attitude=1e-4, angular_velocity=0,
+                       kind="relative", name="attitude only")
+    with pytest.warns(Warning, match="second-order attitude-noise term"):
+        est = inv.invert_inertia(S.with_noise(scipy_perigee, 2, noise), method="linear",
+                                 com_offset=S.COM)
+    assert est.meta["second_order_share"] > 0.25
+
+
+def test_octupole_bound_flags_the_degree2_bias_near_perigee(rubble):
+    """Rubble pile (real degree-3 moments, |T3/Ixx| = 20 m, R_max = 237 m), +-1.5e4 s about
+    perigee, noise x 0.1: the degree-2 fit is ~16 sigma off and its residuals cannot show it.
+    With the a-priori bound 0.3 R_max = 71 m the bias bound (measured 84-172 sigma) flags it
+    (status -6); moments3=True is right within its own sigma (5 sigma: one draw, five ratios).
+    Without a bound the estimate records that it assumed no octupole."""
+    sim, tp = rubble
+    noise = NoiseModel(position=1e-8, velocity=1e-8, attitude=1e-5, angular_velocity=1e-8,
+                       kind="relative", name="baseline x 0.1")
+    obs = _obs(sim, (tp - 1.5e4, tp + 1.5e4), noise, seed=0)
+    truth = np.array(sim.body.normalised_ratios)
+    with pytest.warns(Warning, match="octupole within"):
+        e2 = inv.invert_inertia(obs, method="linear", octupole_bound=71.0)
+    assert e2.status == -6 and not e2.success
+    assert max(e2.meta["octupole_check"]["bias_bound_over_sigma"]) > 10
+    assert np.max(np.abs(e2.x - truth) / np.sqrt(np.diag(e2.covariance))) > 5  # the bias it warns of
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        e3 = inv.invert_inertia(obs, method="linear", moments3=True)
+        e0 = inv.invert_inertia(obs, method="linear", spacing=e2.meta["stencil_spacing"])
+    assert np.all(np.abs(e3.x - truth) / np.sqrt(np.diag(e3.covariance)) < 5)
+    assert e0.meta["octupole_bound"] is None and "octupole_check" not in e0.meta
+
+
+def test_octupole_bound_far_from_earth_is_not_flagged(rubble):
+    """The paper's far window (0-40,000 s, beyond 3e8 m) at baseline noise: the same 71 m bound
+    can bias the ratios by at most ~0.12 sigma (measured), below the 0.3 threshold."""
+    sim, _ = rubble
+    obs = _obs(sim, (0.0, 4.0e4), NoiseModel.paper_baseline(), seed=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        est = inv.invert_inertia(obs, method="linear", octupole_bound=71.0)
+    assert est.status == 1
+    assert max(est.meta["octupole_check"]["bias_bound_over_sigma"]) < 0.3
+
+
+def test_octupole_bound_is_validated(scipy_perigee):
+    obs = S.with_noise(scipy_perigee, 0)
+    for bad in (-1.0, float("nan"), "big", True):
+        with pytest.raises(EstimationError, match="octupole_bound"):
+            inv.invert_inertia(obs, method="linear", octupole_bound=bad)

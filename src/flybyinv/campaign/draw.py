@@ -98,8 +98,10 @@ def execute_draw(payload: dict, truth: dict | None = None) -> dict:
         ``x``, ``truth``, ``error`` (``x - truth``, absolute), ``sigma``, ``status``, ``message``, ``warnings``,
         ``wall_s``) and ``wall_s`` of the whole draw.
     """
+    from .._worker_env import tune_allocator
     from ..observe import NoiseModel, observe
 
+    tune_allocator()  # once per process: a Dask worker's allocator settings cost 1.5x
     t_start = time.perf_counter()
     if truth is None:
         truth = load_truth_file(payload["truth_file"])

@@ -40,11 +40,17 @@ accounts for it exactly to first order (sandwich): ``x = x_true - sum_k G_k^T de
 omega sample enters up to ``order + 1`` residuals). Singular values of the column-scaled
 whitened design are the observability diagnostic.
 
-Bias in the error bar (issue 7 item 2). The two predicted biases enter the covariance as a
-systematic term, ``Cov = Cov_noise + b_t b_t^T + diag((0.3 b_eiv)^2)``: the stencil truncation
-``b_t`` estimated from the data (Richardson; at sparse cadence it is what the noise-only sigma
-missed: 4-10 sigma at 600 s) and the part of the errors-in-variables bias the leading-order
-correction may leave (30 % of it). ``meta['sigma_noise_only']`` keeps the noise-only sigma.
+Bias and correlated errors in the error bar (issue 7; :mod:`.linear_errors`):
+``Cov = Cov_noise + Cov_c + b_t b_t^T + diag((0.3 b_eiv)^2)`` — the offset's uncertainty as a
+consider covariance (it shifts every torque row together: without it Q/dof = 1.52 on the
+calibration harness), the Richardson truncation ``b_t`` (4-10 sigma at 600 s cadence) shrunk by
+its own noise (positive-part James-Stein), and 30 % of the EIV correction; the second-order
+attitude term of the weights is in the sandwich too, with a warning when it carries over a
+quarter of a ratio's variance (nearly noise-free omega). ``meta['sigma_noise_only']`` keeps the
+noise part. A left-out octupole is absorbed into the ratios and cannot be tested on the arc
+(with the degree-3 moments free, sigma is 5-50x larger); given ``octupole_bound`` (m, on
+``|T3|/Ixx``) its worst-case bias is bounded and flagged (status -6); without, the sigma
+assumes no octupole torque (``meta['octupole_bound']`` None).
 
 Torque degree: ``moments3`` False (default), True or "auto" (fit the degree-3 moments, keep them
 when significant: :func:`flybyinv.invert.common.trust.fit_torque_degree`; not the default here,
@@ -55,22 +61,24 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 
 import numpy as np
 
 from ...body.mass_model import RATIO_NAMES
 from ...core.invert.attitude_batch import (
-    T2_FROM_INERTIA,
     torque_and_gradient,
-    torque_gradient_columns,
 )
 from ...core.invert.euler import euler_design_matrix
-from ...errors import EstimationError
+from ...errors import EstimateWarning, EstimationError
 from ..common import moments3 as M3
 from ..common.adequacy import check_model, fit_statistics
 from ..common.estimate import InertiaEstimate
 from ..common.stencil import auto_spacing, check_uniform, spaced_derivative
-from ..common.trust import TRUST_STATUS, fit_torque_degree
+from ..common.trust import (
+    TRUST_STATUS,
+    fit_torque_degree,
+)
 from ..common.wls import (
     FLOOR_REL,
     geometry,
@@ -87,6 +95,7 @@ from ..common.wls import (
     weighted_solve,
 )
 from ..orbit import resolve_com
+from . import linear_errors as E
 
 STATUS = {
     1: "solved: closed-form weighted least squares",
@@ -125,7 +134,7 @@ def _design(w, wd, r_b, att_var, gm, moments3, B3):
 def linear(win, *, gm, truth=None, gen=None, seed=None, order=4, spacing="auto",
            com_offset="fit", moments3=False, moments3_truth=None, trunc_tol=1e-9,
            snr_min=10.0, std_max=0.01, reweight=2, eiv_correction=True,
-           systematics=True) -> InertiaEstimate:
+           systematics=True, octupole_bound=None) -> InertiaEstimate:
     """Engine of ``invert_inertia(method="linear")`` (closed form; module docstring).
 
     With ``moments3="auto"`` the fit runs with the degree-3 moments and, when they are not
@@ -134,12 +143,14 @@ def linear(win, *, gm, truth=None, gen=None, seed=None, order=4, spacing="auto",
                              order=order, spacing=spacing, com_offset=com_offset,
                              moments3_truth=moments3_truth, trunc_tol=trunc_tol,
                              snr_min=snr_min, std_max=std_max, reweight=reweight,
-                             eiv_correction=eiv_correction, systematics=systematics)
+                             eiv_correction=eiv_correction, systematics=systematics,
+                             octupole_bound=octupole_bound)
 
 
 def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", com_offset="fit",
                   moments3=False, moments3_truth=None, trunc_tol=1e-9, snr_min=10.0,
-                  std_max=0.01, reweight=2, eiv_correction=True, systematics=True):
+                  std_max=0.01, reweight=2, eiv_correction=True, systematics=True,
+                  octupole_bound=None):
     """The closed-form fit at a fixed torque degree (options as :func:`linear`).
 
     Options
@@ -173,6 +184,13 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", co
         noise-free data).
     systematics : bool
         Add the predicted biases to the covariance (default; module docstring).
+    octupole_bound : float, optional
+        A-priori bound on ``|T_3| / Ixx`` (m, Euclidean norm of the ten normalised degree-3
+        integrals about the centre of mass). At degree 2 the fit is then repeated at the same
+        stencil step with the degree-3 moments, and the worst-case bias of the degree-2 ratios
+        from an octupole within the bound is compared with sigma (status -6 above
+        ``BIAS_MAX_FRAC``; :func:`.linear_errors.octupole_bias`). A generous bound is 0.3 x the body's largest
+        radius from its centre of mass (the bilobed Apophis models: 0.085 R).
     """
     t_wall = time.perf_counter()
     h = check_uniform(win.t)
@@ -215,9 +233,17 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", co
     idx, wd, S_st = sol["idx"], sol["wd"], sol["S_st"]
     n_x = x.size
     cov_noise = cov
+    # the offset's uncertainty (joint fit, or a given estimate with a covariance) as a consider
+    # covariance: r_B = R^T r_o + c shifts every torque row together
+    cov_c = E.com_covariance(com_est, com_offset)
+    S_c = None
+    if cov_c is not None:
+        S_c = np.einsum("kix,kij->xj", sol["G"], ctx.maps["Gt"][idx])  # d x / d c
+        cov = cov + S_c @ cov_c @ S_c.T
+    b_sys = np.zeros(n_x)
     if systematics and not noise_free:
-        b_t = sol["trunc"]
-        cov = cov + np.outer(b_t, b_t) + np.diag((0.3 * eiv) ** 2)
+        b_sys = E.shrunk_bias(sol["trunc"], sol["trunc_noise"])
+        cov = cov + np.outer(b_sys, b_sys) + np.diag((0.3 * eiv) ** 2)
     ratios = x[:5]
     sig = np.sqrt(np.clip(np.diag(cov)[:5], 0, None))
     if singular:
@@ -244,6 +270,11 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", co
         "systematics_in_covariance": bool(systematics and not noise_free),
         "torque_degree": 3 if moments3 else 2,
         "truncation_bias_estimated": sol["trunc"][:5].tolist(), "spacing_scores": ladder,
+        "truncation_bias_in_covariance": b_sys[:5].tolist(),
+        "com_offset_consider": None if cov_c is None else {
+            "sigma_c_m": np.sqrt(np.diag(cov_c)).tolist(),
+            "sigma_ratios_from_c": np.sqrt(np.clip(np.diag(S_c @ cov_c @ S_c.T)[:5], 0,
+                                                   None)).tolist()},
         "eiv_corrected": bool(eiv_correction and not noise_free),
         "x_uncorrected": x_uncorrected[:5].tolist(),
         "response_rms_rad_s2": response, "response_floor_rad_s2": floor,
@@ -256,7 +287,23 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", co
     if moments3:
         meta["moments3"] = M3.summarise(x[5:], cov[5:, 5:], moments3_truth)
         meta["moments3"]["covariance_coordinates"] = cov[5:, 5:].tolist()
+    meta["second_order_share"] = sol["second_order_share"]
+    if sol["second_order_share"] > E.SECOND_ORDER_SHARE_MAX:
+        msg = (f"linear: {100 * sol['second_order_share']:.0f} % of a ratio's variance comes "
+               f"from the second-order attitude-noise term (the angular velocity is nearly "
+               f"noise-free next to the attitude, and one torque direction per sample is "
+               f"insensitive to attitude errors to first order): that sigma is a model estimate, "
+               f"measured 1.5-1.8x optimistic at 1e-4 rad of attitude noise and more above; use "
+               f"method='batch'")
+        meta.setdefault("flags", []).append({"status": int(status), "message": msg})
+        warnings.warn(msg, EstimateWarning, stacklevel=4)
     status = check_model(meta, status, fs, "linear")
+    meta["octupole_bound"] = octupole_bound
+    if not moments3 and not noise_free and octupole_bound is not None:
+        ctx3 = _Context(win, h, order, gm, True, s, r_b, R, s_w, s_a, s_r)
+        ctx3.set_tensor(np.r_[x[:5], np.zeros(ctx3.B3.shape[1])])
+        status = E.octupole_bias(meta, status, ctx3.solve(k, diagnostics=True), x, cov_noise,
+                                 cov, float(octupole_bound))
     return InertiaEstimate(
         x=ratios, names=RATIO_NAMES, truth=truth, errors=relative_errors(ratios, truth),
         fitness=chi2, nit=1 + reweight, nfev=ctx.nsolve, wall_time=time.perf_counter() - t_wall,
@@ -290,9 +337,9 @@ class _Context:
         self.maps = {
             "Ihat": Ihat, "tau": tau, "Gt": Gt, "Gam": gyro_jacobian(Ihat, w),
             "Matt": -Gt @ skew(self.s), "Mr": -Gt @ np.swapaxes(self.R, 1, 2),
-            "Gcols": _torque_column_gradients(self.r_b, self.gm, self.moments3, self.B3),
-            "Srb": (np.einsum("kij,kj,klj->kil", skew(self.s), self.s_a ** 2, skew(self.s))
-                    + np.einsum("kji,kj,kjl->kil", self.R, self.s_r ** 2, self.R)),
+            "Gcols": E.torque_column_gradients(self.r_b, self.gm, self.moments3, self.B3),
+            "Srb": (E.congruence(skew(self.s), self.s_a ** 2)
+                    + E.congruence(np.swapaxes(self.R, 1, 2), self.s_r ** 2)),
         }
 
     def ladder(self):
@@ -319,15 +366,19 @@ class _Context:
     def _cov(self, idx, S_st):
         m = self.maps
         Ihat, Gam, Matt, Mr = m["Ihat"], m["Gam"][idx], m["Matt"][idx], m["Mr"][idx]
-        C = (np.einsum("ij,kj,lj->kil", Ihat, S_st, Ihat)
-             + np.einsum("kij,kj,klj->kil", Gam, self.s_w[idx] ** 2, Gam)
-             + np.einsum("kij,kj,klj->kil", Matt, self.s_a[idx] ** 2, Matt)
-             + np.einsum("kij,kj,klj->kil", Mr, self.s_r[idx] ** 2, Mr))
+        C = ((Ihat[None] * S_st[:, None, :]) @ Ihat.T
+             + E.congruence(Gam, self.s_w[idx] ** 2) + E.congruence(Matt, self.s_a[idx] ** 2)
+             + E.congruence(Mr, self.s_r[idx] ** 2))
         # second order in the attitude error (~ sigma_att^2 |tau|): the first-order torque error
         # has no component along one direction, which must not get an unbounded weight
-        a2 = np.sum(self.s_a[idx] ** 2, axis=1) * np.linalg.norm(m["tau"][idx], axis=1)
-        C += (a2 ** 2)[:, None, None] * np.eye(3)
+        C += (self.second_order_var(idx))[:, None, None] * np.eye(3)
         return regularise(C)
+
+    def second_order_var(self, idx):
+        """Variance (n,) of the second-order torque error from the attitude noise,
+        ``(sigma_att^2 |tau|)^2`` per component, in the weights and in the covariance alike."""
+        a2 = np.sum(self.s_a[idx] ** 2, axis=1) * np.linalg.norm(self.maps["tau"][idx], axis=1)
+        return a2 ** 2
 
     def solve(self, k, weights=True, diagnostics=False):
         idx, wd, offs, cw, S_st, A = self._geometry(k)
@@ -337,98 +388,37 @@ class _Context:
             C = self._cov(idx, S_st)
         x, Hinv, G, white, sv, chi2, singular = weighted_solve(A, C)
         self.nsolve += 1
-        out = {"k": k, "x": x, "Hinv": Hinv, "white": white, "sv": sv, "chi2": chi2,
+        out = {"k": k, "x": x, "Hinv": Hinv, "G": G, "white": white, "sv": sv, "chi2": chi2,
                "singular": singular, "idx": idx, "wd": wd, "S_st": S_st}
         if not diagnostics:
             return out
         m = self.maps
         Ihat = m["Ihat"]
         n = self.win.t.size
-        cov = _sandwich(G, Ihat, m["Gam"][idx], m["Matt"][idx], m["Mr"][idx], idx, offs, cw, k,
+        cov = E.sandwich(G, Ihat, m["Gam"][idx], m["Matt"][idx], m["Mr"][idx], idx, offs, cw, k,
                         self.h, self.s_w, self.s_a[idx], self.s_r[idx], n)
-        eiv = _eiv_bias(C, Hinv, Ihat, self.win.omega[idx], S_st, self.s_w[idx], m["Gt"][idx],
+        cov2 = E.weighted_gram(G, np.repeat(self.second_order_var(idx)[:, None], 3, axis=1))
+        cov += cov2
+        out["second_order_share"] = float(np.max(np.diag(cov2)[:5] / np.maximum(
+            np.diag(cov)[:5], 1e-300)))
+        eiv = E.eiv_bias(C, Hinv, Ihat, self.win.omega[idx], S_st, self.s_w[idx], m["Gt"][idx],
                         m["Gcols"][idx], m["Srb"][idx])
         # truncation of D_k estimated from D_2k on the samples where it exists
         trunc = np.zeros(x.size)
+        out["trunc_noise"] = np.zeros((x.size, x.size))
         mm = self.order // 2
         if n - 2 * mm * 2 * k > 2:
             idx2, wd2, _, _ = spaced_derivative(self.win.omega, self.h, self.order, 2 * k)
             d = np.zeros_like(wd)
             pos = idx2 - idx[0]
             d[pos] = (wd2 - wd[pos]) / (2 ** self.order - 1)
-            trunc = -np.einsum("kix,ij,kj->x", G, Ihat, d)
+            trunc = -np.tensordot(G, d @ Ihat.T, axes=([0, 1], [0, 1]))
+            out["trunc_noise"] = E.truncation_noise(G, Ihat, idx, idx2, offs, cw, k, self.h,
+                                                   self.order, self.s_w, n)
         # absolute errors of the ratios (i.e. relative to Ixx)
         out.update(cov=cov, eiv=eiv, trunc=trunc, score=float(np.sum(
             np.diag(cov)[:5] + trunc[:5] ** 2 + (0.1 * eiv[:5]) ** 2)))
         return out
-
-
-def _torque_column_gradients(r_b, gm, moments3, B3):
-    """``d(torque column)/d r_B`` of each unknown (n, n_x, 3, 3): ratios, then moments."""
-    dC = torque_gradient_columns(np.ascontiguousarray(r_b), 3 if moments3 else 2, gm)
-    cols = [np.einsum("p,kpci->kci", T2_FROM_INERTIA[:, j], dC[:, 4:10]) for j in range(1, 6)]
-    if moments3:
-        cols += [np.einsum("p,kpci->kci", B3[:, l], dC[:, 10:20]) for l in range(B3.shape[1])]
-    return np.stack(cols, axis=1)
-
-
-def _sandwich(G, Ihat, Gam, Matt, Mr, idx, offs, cw, k, h, s_w, s_a_i, s_r_i, n):
-    """``Cov x = sum_s Y_s Sigma_s Y_s^T`` over omega, attitude and position noise."""
-    n_x = G.shape[2]
-    Gf = np.zeros((n, 3, n_x))
-    Gf[idx] = G
-    GI = np.einsum("kix,ij->kjx", Gf, Ihat)  # (Ihat^T G_k) rows: d x / d omega_dot_k
-    Y = np.zeros((n, 3, n_x))                 # Y_s^T: (3, n_x) per omega sample
-    for j, cj in zip(offs, cw):
-        a = cj / (k * h)
-        # sample s enters residual s - jk with +c_j and residual s + jk with -c_j
-        Y[j * k:] += a * GI[:n - j * k]
-        Y[:n - j * k] -= a * GI[j * k:]
-    Y[idx] += np.einsum("kij,kix->kjx", Gam, G)
-    cov = np.einsum("kjx,kj,kjy->xy", Y, s_w ** 2, Y)
-    Ya = np.einsum("kij,kix->kjx", Matt, G)
-    Yr = np.einsum("kij,kix->kjx", Mr, G)
-    cov += np.einsum("kjx,kj,kjy->xy", Ya, s_a_i ** 2, Ya)
-    cov += np.einsum("kjx,kj,kjy->xy", Yr, s_r_i ** 2, Yr)
-    return 0.5 * (cov + cov.T)
-
-
-def _eiv_bias(C, Hinv, Ihat, w_i, S_st, s_w_i, Gt, Gcols, Srb):
-    """Leading errors-in-variables bias ``b = -H^-1 sum_k E[dB_k^T W_k de_k]`` (all unknowns).
-
-    The noise that perturbs the residual ``de`` also perturbs the design columns ``dB``:
-    omega_dot (stencil) in the ``E_j omega_dot`` columns, omega in the gyroscopic columns
-    ``omega × E_j omega``, and r_B (attitude, position) in the torque columns. With
-    ``de = Ihat d omega_dot + Gamma d omega - G_tau d r_B`` and the column derivatives
-    ``E_j``, ``Gamma_j = -[E_j omega]× + [omega]× E_j`` and ``-G_tau,j``::
-
-        E[dB_j^T W de] = tr(E_j W Ihat S) + tr(Gamma_j^T W Gamma S_w) + tr(G_tau,j^T W G_tau S_rB)
-
-    ``Gcols`` (n, n_x, 3, 3) holds ``G_tau,j`` of each unknown's column; ``Srb`` (n, 3, 3) the
-    covariance of r_B.
-    """
-    W = np.linalg.inv(C)
-    n_x = Hinv.shape[0]
-    g = np.zeros(n_x)
-    WI = W @ Ihat
-    Gam = gyro_jacobian(Ihat, w_i)
-    WGam = W @ Gam
-    WGt = W @ Gt
-    for j in range(n_x):
-        if j < 5:
-            E = np.zeros((3, 3))
-            a, b = _COMPS[j]
-            E[a, b] = E[b, a] = 1.0
-            # tr(E W Ihat S) with S diagonal
-            g[j] += np.sum(np.einsum("ij,kji->k", E, WI * S_st[:, None, :]))
-            Ew = w_i @ E.T
-            Gj = -skew(Ew) + skew(w_i) @ E
-            g[j] += np.sum(np.einsum("kij,kij,kj->k", Gj, WGam, s_w_i ** 2))
-        g[j] += np.sum(np.einsum("kij,kil,klj->k", Gcols[:, j], WGt, Srb))
-    return -(Hinv @ g)
-
-
-_COMPS = {0: (1, 1), 1: (2, 2), 2: (0, 1), 3: (0, 2), 4: (1, 2)}
 
 
 def validate_options(options, truth):
@@ -440,6 +430,14 @@ def validate_options(options, truth):
     tt = options.get("trunc_tol", 1e-9)
     if not (isinstance(tt, (int, float)) and tt > 0):
         raise EstimationError(f"`trunc_tol` must be > 0, got {tt!r}")
+    ob = options.get("octupole_bound")
+    if ob is not None and (isinstance(ob, bool) or not isinstance(ob, (int, float, np.floating))
+                           or not math.isfinite(ob) or ob < 0):
+        raise EstimationError(f"`octupole_bound` must be a finite number >= 0 (m, the bound on "
+                              f"|T3|/Ixx), got {ob!r}")
+    for name in ("systematics", "eiv_correction"):
+        if not isinstance(options.get(name, True), (bool, np.bool_)):
+            raise EstimationError(f"`{name}` must be True or False, got {options[name]!r}")
     rw = options.get("reweight", 2)
     if isinstance(rw, bool) or not isinstance(rw, (int, np.integer)) or rw < 0:
         raise EstimationError(f"`reweight` must be an integer >= 0, got {rw!r}")

@@ -1,0 +1,188 @@
+"""The error model of the closed-form inertia fit (:mod:`flybyinv.invert.inertia.linear`).
+
+First-order propagation of every noise source to the solution (the sandwich), the leading
+errors-in-variables bias, the noise of the Richardson truncation estimate and its shrinkage, the
+centre-of-mass offset as a consider covariance, and the bound on the bias of a left-out octupole
+(issue 7). Notation as in ``linear``: ``G_k = W_k B_k H^-1`` (n, 3, n_x), so that
+``x = x_true - sum_k G_k^T de_k`` for residual errors ``de_k``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import stats
+
+from ...body.mass_model import RATIO_NAMES
+from ...core.invert.attitude_batch import T2_FROM_INERTIA, torque_gradient_columns
+from ..common.adequacy import ModelErrorWarning
+from ..common.trust import STATUS_BIASED, STATUS_MODEL_REJECTED, flag
+from ..common.wls import gyro_jacobian, skew
+
+SECOND_ORDER_SHARE_MAX = 0.25
+"""Above this share of a ratio's variance from the second-order attitude term, warn."""
+BIAS_MAX_FRAC = 0.3
+"""Largest worst-case octupole bias accepted at degree 2, as a fraction of sigma."""
+DEGREE3_P = 1e-3
+"""Significance of the degree-3 shift test (chi-square, 5 dof)."""
+
+
+def octupole_bias(meta, status, sol3, x, cov2, cov, bound):
+    """Can an octupole within ``bound`` (m) bias the degree-2 ratios? (issue 7 item 3.)
+
+    The closed form's residuals absorb a missing octupole torque into the ratios (45 sigma with
+    reduced chi-square 0.98 was measured), and the data alone cannot bound it: with the
+    degree-3 moments free the ratios' sigma is 5-50x larger on the arcs tried, near perigee and
+    far from it alike. An a-priori bound on the moments can: the degree-2 ratios are biased by
+    ``b = K u`` with ``K = P_23 P_33^-1`` (``P`` the degree-3 fit's ``H^-1``; the regression of
+    the ratios on the omitted moments), so ``|b_i| <= |K_i| bound``. Above ``BIAS_MAX_FRAC``
+    sigma: status -6 and an EstimateWarning (refit with ``moments3=True``). The Hausman shift
+    ``d = x_2 - x_3`` (covariance ``C_3 - C_2`` under the degree-2 model, chi-square 5) is
+    tested as well (status -5 below ``DEGREE3_P``). ``sol3``: the degree-3 solve at the same
+    stencil step (``x``, ``Hinv``, ``cov``, ``eiv``); ``cov2``/``cov``: the degree-2 noise-only and
+    full covariances."""
+    P = sol3["Hinv"]
+    K = P[:5, 5:] @ np.linalg.pinv(P[5:, 5:], hermitian=True)
+    b_max = np.linalg.norm(K, axis=1) * bound
+    sig = np.sqrt(np.clip(np.diag(cov)[:5], 0.0, None))
+    d = x[:5] - (sol3["x"][:5] - sol3["eiv"][:5])
+    Cd = sol3["cov"][:5, :5] - cov2[:5, :5]
+    w, V = np.linalg.eigh(0.5 * (Cd + Cd.T))
+    keep = w > 1e-9 * max(float(w.max()), 1e-300)
+    z = V.T @ d
+    stat = float(np.sum(z[keep] ** 2 / w[keep]))
+    dof = int(np.sum(keep))
+    p = float(stats.chi2.sf(stat, dof)) if dof else 1.0
+    frac = b_max / np.maximum(sig, 1e-300)
+    meta["octupole_check"] = {
+        "bound_m": bound, "bias_bound": b_max.tolist(), "bias_bound_over_sigma": frac.tolist(),
+        "sigma_degree3": np.sqrt(np.clip(np.diag(sol3["cov"])[:5], 0.0, None)).tolist(),
+        "shift_statistic": stat, "shift_dof": dof, "shift_pvalue": p}
+    if p < DEGREE3_P:
+        status = flag(meta, status, STATUS_MODEL_REJECTED,
+                      f"linear: the degree-3 torque moves the ratios beyond their noise (shift "
+                      f"chi-square {stat:.3g} on {dof} dof, p = {p:.2g} < {DEGREE3_P:g}); refit "
+                      f"with moments3=True (or method='batch')", ModelErrorWarning,
+                      stacklevel=5)
+    i = int(np.argmax(frac))
+    if frac[i] > BIAS_MAX_FRAC:
+        status = flag(meta, status, STATUS_BIASED,
+                      f"linear: an octupole within |T3/Ixx| <= {bound:g} m can bias "
+                      f"{RATIO_NAMES[i]} by up to {b_max[i]:.3g} ({frac[i]:.3g} sigma > "
+                      f"{BIAS_MAX_FRAC:g}) at degree 2; refit with moments3=True (or "
+                      f"method='batch')", stacklevel=5)
+    return status
+
+
+def com_covariance(com_est, com_offset):
+    """Covariance (3, 3) of the offset used, m^2: the joint fit's, or that of a given estimate
+    (``.covariance``); None for the reference point or a bare vector (taken as exact)."""
+    if com_est is not None:
+        return np.asarray(com_est["covariance"], dtype=float)[6:9, 6:9]
+    cov = getattr(com_offset, "covariance", None)
+    if cov is None or com_offset is None or isinstance(com_offset, str):
+        return None
+    cov = np.asarray(cov, dtype=float)
+    return cov if cov.shape == (3, 3) and np.all(np.isfinite(cov)) else None
+
+
+def torque_column_gradients(r_b, gm, moments3, B3):
+    """``d(torque column)/d r_B`` of each unknown (n, n_x, 3, 3): ratios, then moments."""
+    dC = torque_gradient_columns(np.ascontiguousarray(r_b), 3 if moments3 else 2, gm)
+    cols = [np.einsum("p,kpci->kci", T2_FROM_INERTIA[:, j], dC[:, 4:10]) for j in range(1, 6)]
+    if moments3:
+        cols += [np.einsum("p,kpci->kci", B3[:, l], dC[:, 10:20]) for l in range(B3.shape[1])]
+    return np.stack(cols, axis=1)
+
+
+def congruence(M, var):
+    """``M_k diag(var_k) M_k^T`` (n, 3, 3) for (n, 3, 3) maps and (n, 3) variances."""
+    return (M * var[:, None, :]) @ np.swapaxes(M, 1, 2)
+
+
+def weighted_gram(Y, var):
+    """``sum_k Y_k^T diag(var_k) Y_k`` (n_x, n_x) for (n, 3, n_x) maps and (n, 3) variances."""
+    n_x = Y.shape[2]
+    Yf = Y.reshape(-1, n_x)
+    return (Yf * var.reshape(-1, 1)).T @ Yf
+
+
+def stencil_map(GI, offs, cw, k, h):
+    """Spread per-sample maps ``d x / d omega_dot_i`` (n, 3, n_x; zero where no equation) onto
+    the omega samples through the stencil with step ``k h``: sample ``s`` enters the derivative
+    at ``s - j k`` with ``+c_j / (k h)`` and at ``s + j k`` with ``-c_j / (k h)``."""
+    n = GI.shape[0]
+    Y = np.zeros_like(GI)
+    for j, cj in zip(offs, cw):
+        a = cj / (k * h)
+        Y[j * k:] += a * GI[:n - j * k]
+        Y[:n - j * k] -= a * GI[j * k:]
+    return Y
+
+
+def sandwich(G, Ihat, Gam, Matt, Mr, idx, offs, cw, k, h, s_w, s_a_i, s_r_i, n):
+    """``Cov x = sum_s Y_s Sigma_s Y_s^T`` over omega, attitude and position noise."""
+    n_x = G.shape[2]
+    GI = np.zeros((n, 3, n_x))
+    GI[idx] = Ihat.T @ G  # (Ihat^T G_k): d x / d omega_dot_k
+    Y = stencil_map(GI, offs, cw, k, h)
+    Y[idx] += np.swapaxes(Gam, 1, 2) @ G
+    cov = weighted_gram(Y, s_w ** 2)
+    cov += weighted_gram(np.swapaxes(Matt, 1, 2) @ G, s_a_i ** 2)
+    cov += weighted_gram(np.swapaxes(Mr, 1, 2) @ G, s_r_i ** 2)
+    return 0.5 * (cov + cov.T)
+
+
+def truncation_noise(G, Ihat, idx, idx2, offs, cw, k, h, order, s_w, n):
+    """Covariance (n_x, n_x) of the omega noise in the Richardson truncation estimate
+    ``-sum_i G_i^T Ihat (D_2k - D_k)_i / (2^order - 1)`` (on the samples ``idx2`` where D_2k
+    exists): the same sandwich as :func:`sandwich`, through the difference of the stencils."""
+    n_x = G.shape[2]
+    GI = np.zeros((n, 3, n_x))
+    GI[idx2] = (Ihat.T @ G[idx2 - idx[0]]) / (2 ** order - 1)
+    Y = stencil_map(GI, offs, cw, 2 * k, h) - stencil_map(GI, offs, cw, k, h)
+    cov = weighted_gram(Y, s_w ** 2)
+    return 0.5 * (cov + cov.T)
+
+
+def shrunk_bias(b, cov_b):
+    """Positive-part James–Stein estimate of a bias vector ``b`` measured with noise ``cov_b``:
+    ``(1 - (p - 2) / z^2)_+ b`` with ``z^2 = b^T cov_b^+ b`` (``p`` = its dimension). A noisy
+    estimate of a zero bias is shrunk towards zero (its outer product would otherwise inflate
+    the covariance along a random direction); a significant one is kept nearly whole."""
+    z2 = float(b @ np.linalg.pinv(cov_b, hermitian=True) @ b)
+    if not z2 > 0:
+        return np.zeros_like(b)
+    return max(0.0, 1.0 - (b.size - 2) / z2) * b
+
+
+def eiv_bias(C, Hinv, Ihat, w_i, S_st, s_w_i, Gt, Gcols, Srb):
+    """Leading errors-in-variables bias ``b = -H^-1 sum_k E[dB_k^T W_k de_k]`` (all unknowns).
+
+    The noise that perturbs the residual ``de`` also perturbs the design columns ``dB``:
+    omega_dot (stencil) in the ``E_j omega_dot`` columns, omega in the gyroscopic columns
+    ``omega × E_j omega``, and r_B (attitude, position) in the torque columns. With
+    ``de = Ihat d omega_dot + Gamma d omega - G_tau d r_B`` and the column derivatives
+    ``E_j``, ``Gamma_j = -[E_j omega]× + [omega]× E_j`` and ``-G_tau,j``::
+
+        E[dB_j^T W de] = tr(E_j W Ihat S) + tr(Gamma_j^T W Gamma S_w) + tr(G_tau,j^T W G_tau S_rB)
+
+    ``Gcols`` (n, n_x, 3, 3) holds ``G_tau,j`` of each unknown's column; ``Srb`` (n, 3, 3) the
+    covariance of r_B.
+    """
+    W = np.linalg.inv(C)
+    M1 = np.sum((W @ Ihat) * S_st[:, None, :], axis=0)  # sum_k W_k Ihat S_k (3, 3)
+    WGamS = (W @ gyro_jacobian(Ihat, w_i)) * (s_w_i ** 2)[:, None, :]
+    # tr(G_tau,j^T W G_tau S_rB) for every unknown at once
+    g = np.einsum("kxij,kij->x", Gcols, (W @ Gt) @ Srb)
+    sw = skew(w_i)
+    for j in range(5):
+        a, b = _COMPS[j]
+        E = np.zeros((3, 3))
+        E[a, b] = E[b, a] = 1.0
+        g[j] += np.sum(E * M1.T)  # sum_k tr(E W_k Ihat S_k)
+        Gj = -skew(w_i @ E.T) + sw @ E
+        g[j] += np.sum(Gj * WGamS)
+    return -(Hinv @ g)
+
+
+_COMPS = {0: (1, 1), 1: (2, 2), 2: (0, 1), 3: (0, 2), 4: (1, 2)}
