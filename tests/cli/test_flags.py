@@ -142,8 +142,10 @@ def _invert(perigee_run, *extra):
 
 @covers("invert", "--body", "--method", "--com-method", "--window", "--json")
 def test_invert_window_and_labels(perigee_run, capsys):
+    # octupole_bound=0: this test is about windows and labels, not the octupole check
     assert main(_invert(perigee_run, "--method", "linear", "--com-method", "joint",
-                        "--window", "perigee-3000", "perigee+3000", "--json")) == 0
+                        "--window", "perigee-3000", "perigee+3000", "--json",
+                        "--option", "octupole_bound=0")) == 0
     out = json.loads(capsys.readouterr().out)
     tp = json.loads((perigee_run / "truth.json").read_text())["perigee"]["time_s"]
     # perigee from the first observed state's Kepler orbit: the reference point is ~15 m from the
@@ -161,7 +163,8 @@ def test_invert_with_a_shape_body(perigee_run, capsys, data_dir):
     # a shape as --body: only its bounding box (km file) bounds the offset search; no truth
     assert main(["invert", str(perigee_run / "observations.ecsv"),
                  "--body", str(data_dir / "apophis_radar_v233s7.obj"), "--units", "km",
-                 "--method", "linear", "--com-method", "joint", "--json"]) == 0
+                 "--method", "linear", "--com-method", "joint", "--json",
+                 "--option", "octupole_bound=0"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["inertia"]["errors"] is None and out["inertia"]["labels"]["error_kind"] == \
         ["relative"] * 5
@@ -216,7 +219,8 @@ def test_invert_exit_code_at_a_bound(perigee_run, capsys, monkeypatch):
         return replace(res, inertia=est)
 
     monkeypatch.setattr(inv, "invert", at_bound)
-    args = _invert(perigee_run, "--method", "linear", "--com-method", "joint")
+    args = _invert(perigee_run, "--method", "linear", "--com-method", "joint", "--option",
+                   "octupole_bound=0")
     assert main(args) == 3
     assert "at a bound" in capsys.readouterr().err
     assert main(args + ["--allow-bound"]) == 0
@@ -254,7 +258,7 @@ def test_reproduce_flags_reach_the_settings(tmp_path, capsys, monkeypatch, data_
 def test_invert_com_window_and_order(perigee_run, capsys):
     assert main(_invert(perigee_run, "--method", "linear", "--com-method", "joint",
                         "--com-window", "perigee-2000", "perigee+2000", "--com-first",
-                        "--json")) == 0
+                        "--json", "--option", "octupole_bound=0")) == 0
     out = json.loads(capsys.readouterr().out)
     tp = out["run"]["perigee_time_s"]
     assert out["run"]["com_first"] is True and out["run"]["window_s"] is None
@@ -285,3 +289,17 @@ def test_simulate_start_offset_needs_an_epoch(tmp_path, capsys, short_toml):
                  "--start-offset", "-100"]) == 2
     assert "`orbit.start_offset` needs `orbit.epoch`" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_invert_linear_bounds_the_octupole_from_the_body(perigee_run, capsys):
+    """The body is known to the CLI: linear gets octupole_bound = 0.3 x its largest radius, and
+    on this +-3000 s perigee arc of the bilobed body an octupole within it could bias the
+    degree-2 ratios by several sigma (measured 3.9): a warning naming it and exit 1, not a
+    silent "converged"."""
+    rc = main(_invert(perigee_run, "--method", "linear", "--com-method", "joint",
+                      "--window", "perigee-3000", "perigee+3000", "--json"))
+    out = json.loads(capsys.readouterr().out)
+    bound = out["run"]["options"]["inertia"]["octupole_bound"]
+    assert 50.0 < bound < 100.0  # 0.3 x ~230 m
+    assert rc == 1 and out["inertia"]["status"] == -6
+    assert any("octupole within" in w["message"] for w in out["run"]["warnings"])

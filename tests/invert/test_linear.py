@@ -295,6 +295,12 @@ def test_octupole_bound_flags_the_degree2_bias_near_perigee(rubble):
         e0 = inv.invert_inertia(obs, method="linear", spacing=e2.meta["stencil_spacing"])
     assert np.all(np.abs(e3.x - truth) / np.sqrt(np.diag(e3.covariance)) < 5)
     assert e0.meta["octupole_bound"] is None and "octupole_check" not in e0.meta
+    # moments3="auto" with the bound: the degree follows it (degree 3 here), same answer as True
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ea = inv.invert_inertia(obs, method="linear", moments3="auto", octupole_bound=71.0)
+    assert ea.meta["torque_degree"] == 3 and "degree 3" in ea.meta["torque_degree_rule"]
+    np.testing.assert_allclose(ea.x, e3.x, rtol=0, atol=1e-12)
 
 
 def test_octupole_bound_far_from_earth_is_not_flagged(rubble):
@@ -307,6 +313,10 @@ def test_octupole_bound_far_from_earth_is_not_flagged(rubble):
         est = inv.invert_inertia(obs, method="linear", octupole_bound=71.0)
     assert est.status == 1
     assert max(est.meta["octupole_check"]["bias_bound_over_sigma"]) < 0.3
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ea = inv.invert_inertia(obs, method="linear", moments3="auto", octupole_bound=71.0)
+    assert ea.meta["torque_degree"] == 2 and "degree 2" in ea.meta["torque_degree_rule"]
 
 
 def test_octupole_bound_is_validated(scipy_perigee):

@@ -168,6 +168,15 @@ def run(args) -> int:
     com_window, tp_c = resolve_window(args.com_window, obs, "--com-window")
     tp = tp if tp is not None else tp_c
     bounds, truth = _body_for_inversion(args.body, args.units, obs)
+    if args.method == "linear" and "octupole_bound" not in inertia_options \
+            and inertia_options.get("moments3", False) is not True:
+        # the body is known: bound the bias of the octupole a degree-2 fit leaves out (issue 7)
+        from ..invert.inertia.linear_errors import OCTUPOLE_BOUND_FRACTION, octupole_bound_for
+        inertia_options["octupole_bound"] = round(octupole_bound_for(bounds.points), 3)
+        if not args.json:
+            print(f"linear: octupole bound {inertia_options['octupole_bound']:g} m "
+                  f"({OCTUPOLE_BOUND_FRACTION:g} x the largest radius of --body; "
+                  "--option octupole_bound=M to change it)")
     result = invert(obs, bounds, inertia_method=args.method, com_method=args.com_method,
                     window=window, com_window=com_window, truth=truth, rng=args.seed,
                     inertia_options=inertia_options, com_options=com_options,

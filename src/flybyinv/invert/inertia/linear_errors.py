@@ -20,10 +20,20 @@ from ..common.wls import gyro_jacobian, skew
 
 SECOND_ORDER_SHARE_MAX = 0.25
 """Above this share of a ratio's variance from the second-order attitude term, warn."""
+OCTUPOLE_BOUND_FRACTION = 0.3
+"""``octupole_bound`` from a known shape: this fraction of its largest radius (generous: the
+bilobed Apophis models have ``|T3|/Ixx = 0.085 R``; a uniform ellipsoid 0)."""
 BIAS_MAX_FRAC = 0.3
 """Largest worst-case octupole bias accepted at degree 2, as a fraction of sigma."""
 DEGREE3_P = 1e-3
 """Significance of the degree-3 shift test (chi-square, 5 dof)."""
+
+
+def octupole_bound_for(points) -> float:
+    """``octupole_bound`` (m) for a body given by points (m, B): ``OCTUPOLE_BOUND_FRACTION`` x
+    the largest distance of a point from their centroid."""
+    p = np.asarray(points, dtype=float)
+    return float(OCTUPOLE_BOUND_FRACTION * np.max(np.linalg.norm(p - p.mean(axis=0), axis=1)))
 
 
 def octupole_bias(meta, status, sol3, x, cov2, cov, bound):
