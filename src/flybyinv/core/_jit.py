@@ -50,7 +50,8 @@ if "FLYBYINV_NUM_THREADS" in os.environ:  # pragma: no cover - environment overr
 
 def jit(*args, parallel: bool = False, fastmath=False, **kwargs):
     """``numba.njit`` with the package defaults (cached, no fastmath unless asked)."""
-    options = dict(cache=True, parallel=parallel, fastmath=fastmath, error_model="numpy")
+    options = {"cache": True, "parallel": parallel, "fastmath": fastmath,
+               "error_model": "numpy"}
     options.update(kwargs)
     if args and callable(args[0]):
         return numba.njit(**options)(args[0])

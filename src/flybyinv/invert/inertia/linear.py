@@ -142,10 +142,10 @@ def linear(win, *, gm, truth=None, gen=None, seed=None, order=4, spacing="auto",
     ``octupole_bound`` the degree follows the a-priori bound instead (issue 7 item 3, the rule
     of the Cramér–Rao bound): degree 2 unless an octupole within the bound could bias it by more
     than ``BIAS_MAX_FRAC`` sigma (or the degree-3 shift test rejects it), else degree 3."""
-    kw = dict(win=win, gm=gm, truth=truth, seed=seed, order=order, spacing=spacing,
-              com_offset=com_offset, moments3_truth=moments3_truth, trunc_tol=trunc_tol,
-              snr_min=snr_min, std_max=std_max, reweight=reweight,
-              eiv_correction=eiv_correction, systematics=systematics)
+    kw = {"win": win, "gm": gm, "truth": truth, "seed": seed, "order": order,
+          "spacing": spacing, "com_offset": com_offset, "moments3_truth": moments3_truth,
+          "trunc_tol": trunc_tol, "snr_min": snr_min, "std_max": std_max, "reweight": reweight,
+          "eiv_correction": eiv_correction, "systematics": systematics}
     if moments3 == "auto" and octupole_bound is not None:
         return _degree_by_bound(kw, float(octupole_bound))
     return fit_torque_degree(_linear_fixed, moments3, octupole_bound=octupole_bound, **kw)
