@@ -130,3 +130,10 @@ def test_stations_need_a_real_date_orbit():
     raw["tracking"]["track"][0]["cadence"] = 60.0
     with pytest.raises(TrackingError, match=r"need `orbit.frame` = 'EME2000'"):
         parse_scenario(raw)
+
+
+def test_track_file_name_is_what_is_written_and_printed():
+    # one function names the file (write_simulation) and the CLI line that reports it
+    from flybyinv.scenarios.simulate import track_file_name
+    assert track_file_name("DSS-14") == "observations_DSS-14.ecsv"
+    assert track_file_name("DSS 14/radar") == "observations_DSS_14_radar.ecsv"

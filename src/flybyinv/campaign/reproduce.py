@@ -61,7 +61,7 @@ class ReproduceSettings:
     window_length: float = 40_000.0
     seed: int = 2029
     shape_file: str | None = None
-    shape_units: str = "km"
+    shape_units: str = "m"  # one default everywhere (issue 7 item 7): SI, as the CLI and TOML
     shape_scale_to: float | None = None
     cases: tuple = tuple(name for name, _ in PAPER_CASES)
 

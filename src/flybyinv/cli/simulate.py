@@ -8,6 +8,7 @@ from ._shared import add_units_argument, print_summary, scenario_from_args
 def run(args) -> int:
     from ..observe.noise import noise_from_spec
     from ..scenarios import prepare, simulate
+    from ..scenarios.simulate import track_file_name
 
     if args.noise:  # the syntax error names --noise rather than the scenario field
         noise_from_spec(args.noise, where="--noise")
@@ -47,7 +48,7 @@ def run(args) -> int:
         segs = ", ".join(f"[{a:.0f}, {b:.0f}]" for a, b in obs.meta["segments"])
         print(f"track {name}: {len(obs)} samples in {len(obs.meta['segments'])} pass(es) {segs} s"
               f"{'; dropped ' + str(len(obs.meta['dropped_passes'])) if obs.meta['dropped_passes'] else ''}"
-              f" -> observations_{name}.ecsv")
+              f" -> {track_file_name(name)}")
     print(f"wrote {args.out}/trajectory.ecsv, observations.ecsv ({len(sim.observations)} samples),"
           " truth.json")
     return 0

@@ -376,7 +376,7 @@ def write_simulation(sim: Simulation, out_dir: str | Path) -> dict:
     truth_text = json.dumps(sim.truth(), indent=2, default=json_default)
     files = dict(FILES)
     for name in sim.tracks or {}:
-        files[f"observations_{name}"] = f"observations_{_file_safe(name)}.ecsv"
+        files[f"observations_{name}"] = track_file_name(name)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
     try:
         umask = os.umask(0)
@@ -399,5 +399,8 @@ def write_simulation(sim: Simulation, out_dir: str | Path) -> dict:
     return {role: out / name for role, name in files.items()}
 
 
-def _file_safe(name: str) -> str:
-    return "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name)
+def track_file_name(name: str) -> str:
+    """File name of a track's observations: ``observations_<name>.ecsv``, with every character
+    other than letters, digits, ``-`` and ``_`` replaced by ``_``."""
+    safe = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name)
+    return f"observations_{safe}.ecsv"
