@@ -140,13 +140,15 @@ def keep_moments3(u, cov_u, p=MOMENTS3_P) -> tuple[bool, dict]:
                           f"quantile at p = {p:g}", "chi2": chi2, "p_value": pv, "kept": keep}
 
 
-def fit_torque_degree(fit, moments3, **kw):
+def fit_torque_degree(fit, moments3, warm=None, **kw):
     """Run ``fit(moments3=bool, **kw)`` at the degree ``moments3`` asks for ("auto": with the
     degree-3 moments, again without them when they are not significant). The returned estimate's
     warnings are re-issued (those of a discarded fit are not) and the rule is recorded in
     ``meta['torque_degree_rule']``. ``fit`` may return a tuple whose first item is the
     estimate. ``fit`` must put the moments' coordinates and their
-    covariance in ``meta['moments3']['coordinates' | 'covariance_coordinates']``."""
+    covariance in ``meta['moments3']['coordinates' | 'covariance_coordinates']``.
+    ``warm``: optional ``callable(first result) -> dict`` of keyword overrides for the degree-2
+    refit (e.g. start it from the degree-3 solution instead of recomputing the start)."""
     mode = moments3_mode(moments3)
     if mode != "auto":
         return fit(moments3=mode == "on", **kw)
@@ -166,7 +168,7 @@ def fit_torque_degree(fit, moments3, **kw):
     if not keep:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            res = fit(moments3=False, **kw)
+            res = fit(moments3=False, **{**kw, **(warm(res) if warm is not None else {})})
     for w in caught:
         warnings.warn(w.message, w.category, stacklevel=4)
     (res[0] if isinstance(res, tuple) else res).meta["torque_degree_rule"] = rule

@@ -15,9 +15,21 @@ angular velocity, each residual divided by its 1-sigma::
 
 ``scipy.optimize.least_squares`` (Levenberg–Marquardt) with the exact Jacobian from the
 variational equations, integrated alongside the attitude by the compiled RK4 kernel
-:func:`flybyinv.core.invert.attitude_batch.propagate_attitude` (fixed step <= ``max_step``, the
-sample times on the step grid; the paper's 5 s). Started from the closed-form estimate
-(:mod:`flybyinv.invert.inertia.linear`), the first observed attitude and angular velocity.
+:func:`flybyinv.core.invert.attitude_dense.propagate_attitude_dense`. Started from the
+closed-form estimate (:mod:`flybyinv.invert.inertia.linear`), the first observed attitude and
+angular velocity.
+
+Speed (issue 9). The RK4 steps follow the dynamics, not the samples (``dense=True``, default):
+graded by the rotation and the tidal time scale ``|r|/|v|``
+(:func:`flybyinv.invert.attitude.graded_steps`, tens to hundreds of seconds), the samples between
+the nodes from the cubic Hermite dense output, and the grid checked a posteriori by step halving
+(:func:`flybyinv.invert.attitude.checked_arc`): the propagation error, whitened by the data's
+sigmas, has norm <= ``step_tol`` (0.01), so no fitted parameter moves by more than 1 % of its
+sigma. Noise-free data (sigmas at the rounding floor) and data too precise for any longer step
+use the samples' grid (each interval cut into steps <= ``max_step``, default 5 s, the paper's),
+which ``dense=False`` restores. With ``moments3="auto"`` the degree-2 refit reuses the degree-3
+fit's orbit, grid and solution as its start (``share_start=True``) instead of recomputing the
+closed-form start; the covariance comes from the Jacobian at the solution (cached by ``x``).
 
 The orbit comes from the joint centre-of-mass fit (:mod:`flybyinv.invert.offset.joint`, Kepler from the
 fitted ``r_c(t0), v_c(t0)``), and its uncertainty reaches the covariance as a *consider*
@@ -40,7 +52,7 @@ from ...body.mass_model import RATIO_NAMES
 from ...core.observe.observables import quat_multiply_many, quats_to_rotvecs
 from ...core.rotation import quat_multiply, rotvec_to_quat
 from ...errors import EstimationError
-from ..attitude import AttitudeArc, right_jacobian
+from ..attitude import STEP_TOL, AttitudeArc, checked_arc, right_jacobian
 from ..common import moments3 as M3
 from ..common.adequacy import check_model, fit_statistics
 from ..common.estimate import InertiaEstimate
@@ -65,6 +77,9 @@ STATUS = {
     -2: "not observable: the ratios' formal 1-sigma exceeds `std_max` (ill-conditioned arc)",
 }
 STATUS.update(TRUST_STATUS)
+
+PAPER_STEP = 5.0
+"""RK4 step (s) of the samples' grid when ``max_step`` is not given (the paper's 5 s)."""
 
 
 class BatchProblem:
@@ -154,9 +169,10 @@ def _orbit_from(option, win, gm, pert=None):
 
 
 def batch(win, *, gm, truth=None, gen=None, seed=None, moments3="auto", moments3_truth=None,
-          orbit=None, start=None, max_step=5.0, consider_orbit=True, max_nfev=30,
+          orbit=None, start=None, max_step=None, consider_orbit=True, max_nfev=30,
           snr_min=10.0, std_max=0.01, com_offset="fit",
-          moments3_prior=None, perturbations=None) -> InertiaEstimate:
+          moments3_prior=None, perturbations=None, dense=True, share_start=True,
+          step_tol=STEP_TOL) -> InertiaEstimate:
     """Engine of ``invert_inertia(method="batch")`` (module docstring); see
     :func:`fit_attitude_arc` for the options."""
     est, _, _ = fit_attitude_arc(win, gm=gm, truth=truth, seed=seed, moments3=moments3,
@@ -164,14 +180,15 @@ def batch(win, *, gm, truth=None, gen=None, seed=None, moments3="auto", moments3
                                  moments3_prior=moments3_prior,
                                  max_step=max_step, consider_orbit=consider_orbit,
                                  max_nfev=max_nfev, snr_min=snr_min, std_max=std_max,
-                                 com_offset=com_offset, perturbations=perturbations)
+                                 com_offset=com_offset, perturbations=perturbations,
+                                 dense=dense, share_start=share_start, step_tol=step_tol)
     return est
 
 
 def fit_attitude_arc(win, *, gm, truth=None, seed=None, moments3="auto", moments3_truth=None,
-                     orbit=None, start=None, max_step=5.0, consider_orbit=True, max_nfev=30,
+                     orbit=None, start=None, max_step=None, consider_orbit=True, max_nfev=30,
                      snr_min=10.0, std_max=0.01, com_offset="fit", moments3_prior=None,
-                     perturbations=None):
+                     perturbations=None, dense=True, share_start=True, step_tol=STEP_TOL):
     """The batch fit; returns ``(InertiaEstimate, q_fit (n, 4), omega_fit (n, 3))``.
 
     Options
@@ -190,8 +207,18 @@ def fit_attitude_arc(win, *, gm, truth=None, seed=None, moments3="auto", moments
         Centre-of-mass orbit; None runs the joint fit on the same window.
     start : InertiaEstimate or (5,) ratios, optional
         Starting ratios; default the closed-form ("linear") estimate on the same window.
-    max_step : float
-        Largest RK4 step (s).
+    max_step : float, optional
+        Largest RK4 step (s). Default: no cap on the graded steps, 5 s on the samples' grid.
+    dense : bool
+        Steps from the dynamics with dense output at the samples, checked to ``step_tol``
+        (default); False: the samples' grid, every interval cut into steps <= ``max_step``.
+    share_start : bool
+        ``moments3="auto"``: start the degree-2 refit from the degree-3 solution, on the same
+        orbit and grid (default); False: recompute both, as a fresh fit.
+    step_tol : float
+        Bound on the propagation error as the norm of the whitened model error it leaves in the
+        residuals (:func:`flybyinv.invert.attitude.checked_arc`; 0.01: no parameter moves by
+        more than 1 % of its sigma).
     consider_orbit : bool
         Add the orbit's covariance (consider covariance; needs the orbit's covariance).
     max_nfev, snr_min, std_max
@@ -202,29 +229,48 @@ def fit_attitude_arc(win, *, gm, truth=None, seed=None, moments3="auto", moments
         Force model of the orbit and the extra tidal torques (Earth J2, Moon, Sun; issue 8);
         :func:`~flybyinv.invert.invert_inertia` passes the observations' by default.
     """
-    return fit_torque_degree(_fit_fixed, moments3, win=win, gm=gm, truth=truth, seed=seed,
-                             moments3_truth=moments3_truth, orbit=orbit, start=start,
-                             max_step=max_step, consider_orbit=consider_orbit,
-                             max_nfev=max_nfev, snr_min=snr_min, std_max=std_max,
-                             com_offset=com_offset, moments3_prior=moments3_prior,
-                             perturbations=perturbations)
+    res = fit_torque_degree(_fit_fixed, moments3, warm=_shared_from if share_start else None,
+                            win=win, gm=gm, truth=truth, seed=seed,
+                            moments3_truth=moments3_truth, orbit=orbit, start=start,
+                            max_step=max_step, consider_orbit=consider_orbit,
+                            max_nfev=max_nfev, snr_min=snr_min, std_max=std_max,
+                            com_offset=com_offset, moments3_prior=moments3_prior,
+                            perturbations=perturbations, dense=dense, step_tol=step_tol)
+    return res[:3]
+
+
+def _shared_from(res):
+    """Overrides of the degree-2 refit: the degree-3 fit's orbit, grid and solution."""
+    return {"shared": res[3]}
 
 
 def _fit_fixed(*, win, gm, truth, seed, moments3, moments3_truth, orbit, start, max_step,
                consider_orbit, max_nfev, snr_min, std_max, com_offset, moments3_prior,
-               perturbations=None):
-    """The batch fit at a fixed torque degree (options as :func:`fit_attitude_arc`)."""
+               perturbations=None, dense=True, step_tol=STEP_TOL, shared=None):
+    """The batch fit at a fixed torque degree (options as :func:`fit_attitude_arc`);
+    ``shared``: orbit, grid and start from a previous fit of the same data (``share_start``).
+    Returns ``(estimate, q_fit, omega_fit, shared record for a refit)``."""
     t_wall = time.perf_counter()
     n = win.t.size
     if n < 4:
         raise EstimationError(f"the batch fit needs at least 4 samples, got {n}")
     _s_r, _s_v, s_att, s_w, noise_free = sigma_floors(win)
     pert = perturbations_from(perturbations)
-    r0, v0, t0, cov_orb, orbit_source, fit = _orbit_from(orbit, win, gm, pert)
+    if shared is not None:
+        r0, v0, t0, cov_orb, orbit_source, fit = shared["orbit"]
+    else:
+        r0, v0, t0, cov_orb, orbit_source, fit = _orbit_from(orbit, win, gm, pert)
     n_m = 7 if moments3 else 0
     # starting values
     lin = None
-    if start is None:
+    x_att = np.r_[np.zeros(3), win.omega[0]]
+    if shared is not None:
+        x_att = np.array(shared["x"][0:6])
+        x_ratio = np.array(shared["x"][6:11])
+        u0 = np.array(shared["x"][11:11 + n_m]) if n_m else np.zeros(0)
+        if u0.size != n_m:
+            u0 = np.zeros(n_m)
+    elif start is None:
         c = com_offset
         if isinstance(c, str):  # "fit": reuse the orbit fit's offset when there is one
             if fit is not None:
@@ -248,14 +294,28 @@ def _fit_fixed(*, win, gm, truth, seed, moments3, moments3_truth, orbit, start, 
     if x_ratio is None or not np.all(np.isfinite(x_ratio)):
         raise EstimationError("the batch fit needs starting ratios: the closed-form start "
                               "failed (non-uniform sampling?); pass `start=` (5,) ratios")
-    arc = AttitudeArc(win.t, (r0, v0, t0), gm, max_step=max_step,
-                      orbit_columns=bool(consider_orbit and cov_orb is not None),
-                      perturbations=pert)
+    orbit_columns = bool(consider_orbit and cov_orb is not None)
+    sample_step = PAPER_STEP if max_step is None else float(max_step)
+    if shared is not None:
+        arc, step_info = shared["arc"], shared["step"]
+    elif dense and not noise_free:
+        q_start = quat_multiply(win.q[0], rotvec_to_quat(np.ascontiguousarray(x_att[0:3])))
+        arc, step_info = checked_arc(
+            win.t, (r0, v0, t0), gm, (q_start, x_att[3:6], x_ratio, u0), s_att, s_w,
+            omega_max=float(np.max(np.linalg.norm(win.omega, axis=1))),
+            max_step=math.inf if max_step is None else float(max_step),
+            sample_step=sample_step, tol=step_tol, orbit_columns=orbit_columns,
+            perturbations=pert)
+    else:
+        arc = AttitudeArc(win.t, (r0, v0, t0), gm, max_step=sample_step,
+                          orbit_columns=orbit_columns, perturbations=pert)
+        step_info = {"kappa": None, "error_norm": None, "steps": (arc.node_t.size - 1) // 2,
+                     "largest_step_s": arc.step, "checks": 0}
     prob = BatchProblem(arc, win.q, win.omega, s_att, s_w, win.q[0], n_m)
     if moments3 and moments3_prior is not None:
         m_p, s_p = moments3_prior
         prob.set_prior(M3.observable_basis().T @ np.asarray(m_p, dtype=float), s_p)
-    x0 = np.r_[np.zeros(3), win.omega[0], x_ratio, u0]
+    x0 = np.r_[x_att, x_ratio, u0]
     # typical sizes (MINPACK's initial trust region is 100 x_scale): attitude 1e-4 rad, omega
     # 1e-10 rad/s, ratios 1e-5, moments 1 m
     x_scale = np.r_[[1e-4] * 3, [1e-10] * 3, [1e-5] * 5, [1.0] * n_m]
@@ -300,9 +360,12 @@ def _fit_fixed(*, win, gm, truth, seed, moments3, moments3_truth, orbit, start, 
         "sigma": sig.tolist(), "sigma_noise_only": np.sqrt(np.clip(np.diag(cov)[6:11], 0,
                                                                     None)).tolist(),
         "fit": fs, "singular_values": sv.tolist(), "lsq_status": int(res.status),
-        "lsq_message": res.message, "propagations": prob.nprop, "max_step_s": max_step,
+        "lsq_message": res.message, "propagations": prob.nprop,
+        "max_step_s": float(arc.step), "dense_output": bool(arc.dense),
+        "step_grid": {**step_info, "tol": float(step_tol) if arc.dense else None},
         "torque_degree": 3 if moments3 else 2, "moments3": None,
-        "start": "given" if start is not None else "linear (closed form)",
+        "start": ("degree-3 fit (shared start)" if shared is not None else
+                  "given" if start is not None else "linear (closed form)"),
         "start_x": x_ratio.tolist(), "noise_free": noise_free,
         "moments3_prior": None if prob.prior_u is None else {
             "u": prob.prior_u.tolist(), "sigma": (1.0 / prob.prior_w).tolist()},
@@ -323,7 +386,8 @@ def _fit_fixed(*, win, gm, truth, seed, moments3, moments3_truth, orbit, start, 
         message=STATUS[status], history_x=np.vstack([x_ratio, ratios]),
         history_f=np.array([np.nan, float(np.sum(white ** 2))]),
         covariance=cov_total[6:11, 6:11], covariance_reason="", meta=meta)
-    return est, q_fit, w_fit
+    return est, q_fit, w_fit, {"orbit": (r0, v0, t0, cov_orb, orbit_source, fit), "x": x,
+                               "arc": arc, "step": step_info}
 
 
 def _normal_inverse(J):
@@ -342,9 +406,16 @@ def validate_options(options, truth):
     """Options of ``invert_inertia(method="batch")``."""
     validate_common(options, truth)
     perturbations_from(options.get("perturbations"))
-    ms = options.get("max_step", 5.0)
-    if not (isinstance(ms, (int, float)) and math.isfinite(ms) and ms > 0):
+    ms = options.get("max_step")
+    if ms is not None and not (isinstance(ms, (int, float)) and math.isfinite(ms) and ms > 0):
         raise EstimationError(f"`max_step` must be a finite number of seconds > 0, got {ms!r}")
+    for name in ("dense", "share_start"):
+        if not isinstance(options.get(name, True), (bool, np.bool_)):
+            raise EstimationError(f"`{name}` must be True or False, got {options[name]!r}")
+    tol = options.get("step_tol", STEP_TOL)
+    if isinstance(tol, bool) or not (isinstance(tol, (int, float)) and math.isfinite(tol)
+                                     and tol > 0):
+        raise EstimationError(f"`step_tol` must be a finite number > 0, got {tol!r}")
     mn = options.get("max_nfev", 30)
     if isinstance(mn, bool) or not isinstance(mn, (int, np.integer)) or mn < 1:
         raise EstimationError(f"`max_nfev` must be an integer >= 1, got {mn!r}")
