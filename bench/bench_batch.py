@@ -1,0 +1,161 @@
+"""The batch inertia fit (issue 9, Speed): steps from the dynamics vs today's sample grid.
+
+Baseline, in the same run on the same draws: the batch fit as it was, ``dense=False,
+max_step=5.0, share_start=False`` (RK4 at the 5 s cadence with the samples on the nodes; with
+``moments3="auto"`` the degree-2 refit recomputes the joint orbit fit and the closed-form start).
+New: the defaults (graded RK4 steps with Hermite dense output, checked to a whitened error norm
+<= 0.01; the degree-2 refit starts from the degree-3 solution on the same orbit and grid).
+
+Case: the paper's Section 3.3 configuration, rubble-pile Apophis (``paper-apophis-rubble-pile``),
+5 s cadence, baseline noise (relative 1e-7 position / velocity / omega, 1e-4 rad attitude), on the
+paper's 40,000 s window (8001 samples) and on the 1e5 s arc (20,001 samples, across perigee).
+Printed: seconds per fit (including the covariance, mean over ``--draws`` seeds after one warm-up
+fit), the ratio, the step grid, and the agreement of the two estimates in units of the formal
+sigma (issue target: < 0.05 sigma on every ratio over 20 draws, ``--agree 20``). ``--campaign N``
+also times an N-draw batch campaign end to end (store included) on ``--workers`` processes,
+new and baseline (issue target: 100 draws in <= 5 min on 2 cores).
+
+    FLYBYINV_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python bench/bench_batch.py [--draws 3]
+        [--agree 20] [--no-long] [--campaign 100 --workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from flybyinv.invert import invert_inertia
+from flybyinv.observe import NoiseModel, observe
+from flybyinv.scenarios import load_scenario, simulate
+
+BASELINE = {"dense": False, "max_step": 5.0, "share_start": False}
+NEW: dict = {}
+
+CAMPAIGN = """
+[campaign]
+name = "bench-batch-{tag}"
+scenarios = ["paper-apophis-rubble-pile"]
+seed = 1
+draws = {draws}
+
+[observation]
+cadence = 5.0
+window = [0.0, 40000.0]
+
+[[estimator]]
+name = "batch"
+family = "inertia"
+method = "batch"
+options = {options}
+
+[[configuration]]
+name = "baseline"
+"""
+
+
+def _fit(obs, body, seed, opts):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        t0 = time.perf_counter()
+        est = invert_inertia(obs, method="batch", truth=body, rng=seed, **opts)
+        return est, time.perf_counter() - t0
+
+
+def _window(sim, window, draws, agree):
+    obs_of = {}
+
+    def obs(seed):
+        if seed not in obs_of:
+            obs_of[seed] = observe(sim.trajectory, sim.body, window=window, cadence=5.0,
+                                   noise=NoiseModel.paper_baseline(), rng=seed)
+        return obs_of[seed]
+
+    print(f"\nwindow [{window[0]:.0f}, {window[1]:.0f}] s, {obs(100).t.size} samples")
+    for opts in (BASELINE, NEW):  # warm-up (numba caches, first-call set-up)
+        _fit(obs(100), sim.body, 100, opts)
+    n = max(draws, agree)
+    rows = []
+    for seed in range(n):
+        old, t_old = _fit(obs(seed), sim.body, seed, BASELINE)
+        new, t_new = _fit(obs(seed), sim.body, seed, NEW)
+        sig = np.sqrt(np.diag(old.covariance))
+        truth = np.asarray(old.truth, dtype=float)
+        rows.append((t_old, t_new, (new.x - old.x) / sig, (old.x - truth) / sig,
+                     (new.x - truth) / sig, np.sqrt(np.diag(new.covariance)) / sig - 1, old,
+                     new))
+        print(f"  draw {seed:2d}: baseline {t_old:5.2f} s ({old.meta['propagations']:2d} "
+              f"propagations), new {t_new:5.2f} s ({new.meta['propagations']:2d}); "
+              f"|new - baseline| max {np.max(np.abs(rows[-1][2])):.4f} sigma", flush=True)
+    t_old = np.mean([r[0] for r in rows[:draws]])
+    t_new = np.mean([r[1] for r in rows[:draws]])
+    new = rows[-1][7]
+    g = new.meta["step_grid"]
+    print(f"  step grid (new): {g['steps']} steps, largest {g['largest_step_s']:.0f} s, "
+          f"kappa {g['kappa']}, whitened error norm {g['error_norm']:.2g} (tol {g['tol']}); "
+          f"torque degree {new.meta['torque_degree']}, start '{new.meta['start']}'")
+    print(f"  seconds per fit incl. covariance (mean of {draws}): baseline {t_old:.2f} s, "
+          f"new {t_new:.2f} s; speed-up {t_old / t_new:.1f}x (same run)")
+    if agree:
+        d = np.array([r[2] for r in rows[:agree]])
+        e_old = np.array([r[3] for r in rows[:agree]])
+        e_new = np.array([r[4] for r in rows[:agree]])
+        ds = np.array([r[5] for r in rows[:agree]])
+        print(f"  agreement over {agree} draws, (new - baseline) / sigma per ratio: max |.| "
+              f"{np.array2string(np.abs(d).max(axis=0), precision=4)}, overall "
+              f"{np.abs(d).max():.4f} (target < 0.05)")
+        print(f"  sigma: new / baseline - 1, max |.| {np.abs(ds).max():.1e}")
+        print(f"  error / sigma RMS per ratio: baseline "
+              f"{np.array2string(np.sqrt((e_old ** 2).mean(axis=0)), precision=2)}, new "
+              f"{np.array2string(np.sqrt((e_new ** 2).mean(axis=0)), precision=2)}")
+    return t_old, t_new
+
+
+def _campaign(draws, workers, tag, options):
+    import tomllib
+
+    from flybyinv.campaign.run import run_campaign
+    from flybyinv.campaign.spec import parse_campaign
+    opts = "{" + ", ".join(f"{k} = {str(v).lower() if isinstance(v, bool) else v}"
+                           for k, v in options.items()) + "}"
+    c = parse_campaign(tomllib.loads(CAMPAIGN.format(draws=draws, tag=tag, options=opts)),
+                       source=f"bench-batch-{tag}")
+    store = Path(tempfile.mkdtemp(prefix="bench-batch-")) / f"{tag}.sqlite"
+    t0 = time.perf_counter()
+    r = run_campaign(c, store, progress=False, workers=workers)
+    return r, time.perf_counter() - t0
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--draws", type=int, default=3, help="timed draws per window")
+    ap.add_argument("--agree", type=int, default=0,
+                    help="draws on the 40,000 s window for the agreement (20 for the target)")
+    ap.add_argument("--no-long", action="store_true", help="skip the 1e5 s arc")
+    ap.add_argument("--campaign", type=int, default=0, help="draws of a timed batch campaign")
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args()
+    print("simulating the rubble-pile flyby (paper-apophis-rubble-pile, 1e5 s) ...", flush=True)
+    sim = simulate(load_scenario("paper-apophis-rubble-pile"))
+    out = {"40k": _window(sim, (0.0, 40000.0), args.draws, args.agree)}
+    if not args.no_long:
+        out["1e5"] = _window(sim, (0.0, 1.0e5), args.draws, 0)
+    print("\nsummary (seconds per fit incl. covariance, same run): " + "; ".join(
+        f"{k}: {o:.2f} -> {n:.2f} s ({o / n:.1f}x)" for k, (o, n) in out.items())
+        + "; target <= 2 s")
+    if args.campaign:
+        for tag, options in (("new", NEW), ("baseline", BASELINE)):
+            r, wall = _campaign(args.campaign, args.workers, tag, options)
+            print(f"campaign, {tag}: {r.ran} batch draws, 40,000 s window, {args.workers} "
+                  f"workers, end to end with the store: {wall:.0f} s "
+                  f"({wall / max(r.ran, 1):.2f} s per draw)"
+                  + ("; target 100 draws <= 300 s on 2 cores" if tag == "new" else ""))
+    print("note: timings on a shared, loaded machine vary by tens of per cent between runs")
+
+
+if __name__ == "__main__":
+    main()
