@@ -1,10 +1,12 @@
 """The batch inertia fit (issue 9, Speed): steps from the dynamics vs today's sample grid.
 
 Baseline, in the same run on the same draws: the batch fit as it was, ``dense=False,
-max_step=5.0, share_start=False`` (RK4 at the 5 s cadence with the samples on the nodes; with
-``moments3="auto"`` the degree-2 refit recomputes the joint orbit fit and the closed-form start).
-New: the defaults (graded RK4 steps with Hermite dense output, checked to a whitened error norm
-<= 0.01; the degree-2 refit starts from the degree-3 solution on the same orbit and grid).
+max_step=5.0, share_start=False, start_stride=1`` (RK4 at the 5 s cadence with the samples on
+the nodes; the closed-form start from every sample; with ``moments3="auto"`` the degree-2 refit
+recomputes the joint orbit fit and the closed-form start). New: the defaults (graded RK4 steps
+with Hermite dense output, checked to a whitened error norm <= 0.01; the closed-form start from
+every 4th sample; the degree-2 refit starts from the degree-3 solution on the same orbit and
+grid).
 
 Case: the paper's Section 3.3 configuration, rubble-pile Apophis (``paper-apophis-rubble-pile``),
 5 s cadence, baseline noise (relative 1e-7 position / velocity / omega, 1e-4 rad attitude), on the
@@ -21,6 +23,13 @@ new and baseline (issue target: 100 draws in <= 5 min on 2 cores).
 
 from __future__ import annotations
 
+import os
+
+# one thread everywhere (numba and BLAS), as a campaign worker runs: set before numpy loads
+for _k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS",
+           "FLYBYINV_NUM_THREADS"):
+    os.environ.setdefault(_k, "1")
+
 import argparse
 import tempfile
 import time
@@ -33,7 +42,7 @@ from flybyinv.invert import invert_inertia
 from flybyinv.observe import NoiseModel, observe
 from flybyinv.scenarios import load_scenario, simulate
 
-BASELINE = {"dense": False, "max_step": 5.0, "share_start": False}
+BASELINE = {"dense": False, "max_step": 5.0, "share_start": False, "start_stride": 1}
 NEW: dict = {}
 
 CAMPAIGN = """

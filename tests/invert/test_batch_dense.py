@@ -106,7 +106,8 @@ def test_fast_batch_matches_the_old_path_within_a_small_fraction_of_sigma(rubble
     win = observation_window(obs, None)
     truth = np.array(sim.body.normalised_ratios)
     fast = batch(win, gm=GM, truth=truth)
-    old = batch(win, gm=GM, truth=truth, dense=False, max_step=5.0, share_start=False)
+    old = batch(win, gm=GM, truth=truth, dense=False, max_step=5.0, share_start=False,
+                start_stride=1)
     assert fast.meta["dense_output"] and not old.meta["dense_output"]
     assert fast.meta["step_grid"]["steps"] < win.t.size / 4
     assert fast.meta["torque_degree"] == old.meta["torque_degree"] == degree

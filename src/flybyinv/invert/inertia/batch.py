@@ -40,6 +40,7 @@ orbit's state-transition matrix at the nodes as forcing).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -80,6 +81,29 @@ STATUS.update(TRUST_STATUS)
 
 PAPER_STEP = 5.0
 """RK4 step (s) of the samples' grid when ``max_step`` is not given (the paper's 5 s)."""
+
+START_CADENCE = 20.0
+"""``start_stride="auto"``: the closed-form start uses every k-th sample, k the largest with a
+thinned interval <= 20 s and >= 2000 samples left (the start only has to converge: measured on
+the paper's arcs at k = 4, the same minimum to 1e-7 sigma at one more evaluation)."""
+
+
+def start_stride_for(t, option) -> int:
+    """The sample stride of the closed-form start (``start_stride`` option, int or "auto")."""
+    if option != "auto":
+        return int(option)
+    d = np.diff(np.asarray(t, dtype=float))
+    if d.size == 0:
+        return 1
+    return max(1, min(int(START_CADENCE / np.median(d) + 1e-9), t.size // 2000))
+
+
+def thin_window(win, stride):
+    """``win`` with every ``stride``-th sample (the window itself when ``stride`` is 1)."""
+    if stride <= 1:
+        return win
+    return dataclasses.replace(win, **{f.name: getattr(win, f.name)[::stride]
+                                       for f in dataclasses.fields(win) if f.name != "window"})
 
 
 class BatchProblem:
@@ -172,7 +196,7 @@ def batch(win, *, gm, truth=None, gen=None, seed=None, moments3="auto", moments3
           orbit=None, start=None, max_step=None, consider_orbit=True, max_nfev=30,
           snr_min=10.0, std_max=0.01, com_offset="fit",
           moments3_prior=None, perturbations=None, dense=True, share_start=True,
-          step_tol=STEP_TOL) -> InertiaEstimate:
+          step_tol=STEP_TOL, start_stride="auto") -> InertiaEstimate:
     """Engine of ``invert_inertia(method="batch")`` (module docstring); see
     :func:`fit_attitude_arc` for the options."""
     est, _, _ = fit_attitude_arc(win, gm=gm, truth=truth, seed=seed, moments3=moments3,
@@ -181,14 +205,16 @@ def batch(win, *, gm, truth=None, gen=None, seed=None, moments3="auto", moments3
                                  max_step=max_step, consider_orbit=consider_orbit,
                                  max_nfev=max_nfev, snr_min=snr_min, std_max=std_max,
                                  com_offset=com_offset, perturbations=perturbations,
-                                 dense=dense, share_start=share_start, step_tol=step_tol)
+                                 dense=dense, share_start=share_start, step_tol=step_tol,
+                                 start_stride=start_stride)
     return est
 
 
 def fit_attitude_arc(win, *, gm, truth=None, seed=None, moments3="auto", moments3_truth=None,
                      orbit=None, start=None, max_step=None, consider_orbit=True, max_nfev=30,
                      snr_min=10.0, std_max=0.01, com_offset="fit", moments3_prior=None,
-                     perturbations=None, dense=True, share_start=True, step_tol=STEP_TOL):
+                     perturbations=None, dense=True, share_start=True, step_tol=STEP_TOL,
+                     start_stride="auto"):
     """The batch fit; returns ``(InertiaEstimate, q_fit (n, 4), omega_fit (n, 3))``.
 
     Options
@@ -219,6 +245,8 @@ def fit_attitude_arc(win, *, gm, truth=None, seed=None, moments3="auto", moments
         Bound on the propagation error as the norm of the whitened model error it leaves in the
         residuals (:func:`flybyinv.invert.attitude.checked_arc`; 0.01: no parameter moves by
         more than 1 % of its sigma).
+    start_stride : int or "auto"
+        The closed-form start uses every k-th sample ("auto": :data:`START_CADENCE`; 1: all).
     consider_orbit : bool
         Add the orbit's covariance (consider covariance; needs the orbit's covariance).
     max_nfev, snr_min, std_max
@@ -235,7 +263,8 @@ def fit_attitude_arc(win, *, gm, truth=None, seed=None, moments3="auto", moments
                             max_step=max_step, consider_orbit=consider_orbit,
                             max_nfev=max_nfev, snr_min=snr_min, std_max=std_max,
                             com_offset=com_offset, moments3_prior=moments3_prior,
-                            perturbations=perturbations, dense=dense, step_tol=step_tol)
+                            perturbations=perturbations, dense=dense, step_tol=step_tol,
+                            start_stride=start_stride)
     return res[:3]
 
 
@@ -246,7 +275,8 @@ def _shared_from(res):
 
 def _fit_fixed(*, win, gm, truth, seed, moments3, moments3_truth, orbit, start, max_step,
                consider_orbit, max_nfev, snr_min, std_max, com_offset, moments3_prior,
-               perturbations=None, dense=True, step_tol=STEP_TOL, shared=None):
+               perturbations=None, dense=True, step_tol=STEP_TOL, start_stride="auto",
+               shared=None):
     """The batch fit at a fixed torque degree (options as :func:`fit_attitude_arc`);
     ``shared``: orbit, grid and start from a previous fit of the same data (``share_start``).
     Returns ``(estimate, q_fit, omega_fit, shared record for a refit)``."""
@@ -263,6 +293,7 @@ def _fit_fixed(*, win, gm, truth, seed, moments3, moments3_truth, orbit, start, 
     n_m = 7 if moments3 else 0
     # starting values
     lin = None
+    stride = start_stride_for(win.t, start_stride)
     x_att = np.r_[np.zeros(3), win.omega[0]]
     if shared is not None:
         x_att = np.array(shared["x"][0:6])
@@ -282,7 +313,8 @@ def _fit_fixed(*, win, gm, truth, seed, moments3, moments3_truth, orbit, start, 
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                lin = linear_start(win, gm=gm, com_offset=c, moments3=moments3)
+                lin = linear_start(thin_window(win, stride), gm=gm, com_offset=c,
+                                   moments3=moments3)
         except EstimationError:
             lin = None
         x_ratio = np.array(lin.x) if lin is not None else None
@@ -366,7 +398,7 @@ def _fit_fixed(*, win, gm, truth, seed, moments3, moments3_truth, orbit, start, 
         "torque_degree": 3 if moments3 else 2, "moments3": None,
         "start": ("degree-3 fit (shared start)" if shared is not None else
                   "given" if start is not None else "linear (closed form)"),
-        "start_x": x_ratio.tolist(), "noise_free": noise_free,
+        "start_x": x_ratio.tolist(), "start_stride": stride, "noise_free": noise_free,
         "moments3_prior": None if prob.prior_u is None else {
             "u": prob.prior_u.tolist(), "sigma": (1.0 / prob.prior_w).tolist()},
         "response_rms_rad_s": response, "response_floor_rad_s": floor,
@@ -390,11 +422,21 @@ def _fit_fixed(*, win, gm, truth, seed, moments3, moments3_truth, orbit, start, 
                                "arc": arc, "step": step_info}
 
 
+def _r_factor(A, chunk=4096):
+    """Triangular factor of the QR of a tall ``A`` by blocks (TSQR: the R of each block of
+    ``chunk`` rows, then of their stack; the same R up to row signs, in cache: ~5x faster than
+    one Householder pass over 1e5 rows)."""
+    if A.shape[0] <= 2 * chunk:
+        return np.linalg.qr(A, mode="r")
+    blocks = [np.linalg.qr(A[i:i + chunk], mode="r") for i in range(0, A.shape[0], chunk)]
+    return np.linalg.qr(np.vstack(blocks), mode="r")
+
+
 def _normal_inverse(J):
     """``(J^T J)^-1`` by SVD of the column-scaled Jacobian; singular values (relative)."""
     scale = np.linalg.norm(J, axis=0)
     scale[scale == 0] = 1.0
-    R = np.linalg.qr(J / scale, mode="r")
+    R = _r_factor(J / scale)
     _, s, Vt = np.linalg.svd(R)
     singular = bool(s[-1] <= 1e-13 * s[0])
     inv = np.where(s > 1e-13 * s[0], 1.0 / np.where(s > 0, s, 1.0), 0.0)
@@ -412,6 +454,10 @@ def validate_options(options, truth):
     for name in ("dense", "share_start"):
         if not isinstance(options.get(name, True), (bool, np.bool_)):
             raise EstimationError(f"`{name}` must be True or False, got {options[name]!r}")
+    ss = options.get("start_stride", "auto")
+    if ss != "auto" and (isinstance(ss, bool) or not isinstance(ss, (int, np.integer))
+                         or ss < 1):
+        raise EstimationError(f"`start_stride` must be 'auto' or an integer >= 1, got {ss!r}")
     tol = options.get("step_tol", STEP_TOL)
     if isinstance(tol, bool) or not (isinstance(tol, (int, float)) and math.isfinite(tol)
                                      and tol > 0):
