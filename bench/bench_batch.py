@@ -10,15 +10,16 @@ grid).
 
 Case: the paper's Section 3.3 configuration, rubble-pile Apophis (``paper-apophis-rubble-pile``),
 5 s cadence, baseline noise (relative 1e-7 position / velocity / omega, 1e-4 rad attitude), on the
-paper's 40,000 s window (8001 samples) and on the 1e5 s arc (20,001 samples, across perigee).
+paper's 40,000 s window (8001 samples) and on the 1e5 s arc (20,001 samples, up to ~300 s before
+perigee).
 Printed: seconds per fit (including the covariance, mean over ``--draws`` seeds after one warm-up
 fit), the ratio, the step grid, and the agreement of the two estimates in units of the formal
 sigma (issue target: < 0.05 sigma on every ratio over 20 draws, ``--agree 20``). ``--campaign N``
-also times an N-draw batch campaign end to end (store included) on ``--workers`` processes,
-new and baseline (issue target: 100 draws in <= 5 min on 2 cores).
+also times an N-draw batch campaign end to end (store included) on ``--workers`` processes
+(issue target: 100 draws in <= 5 min on 2 cores; ``--campaign-baseline``: the baseline too).
 
     FLYBYINV_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python bench/bench_batch.py [--draws 3]
-        [--agree 20] [--no-long] [--campaign 100 --workers 2]
+        [--agree 20] [--no-long] [--campaign 100 --workers 2 [--campaign-baseline]]
 """
 
 from __future__ import annotations
@@ -147,6 +148,8 @@ def main():
     ap.add_argument("--no-long", action="store_true", help="skip the 1e5 s arc")
     ap.add_argument("--campaign", type=int, default=0, help="draws of a timed batch campaign")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--campaign-baseline", action="store_true",
+                    help="also run the campaign with the baseline options")
     args = ap.parse_args()
     print("simulating the rubble-pile flyby (paper-apophis-rubble-pile, 1e5 s) ...", flush=True)
     sim = simulate(load_scenario("paper-apophis-rubble-pile"))
@@ -157,7 +160,8 @@ def main():
         f"{k}: {o:.2f} -> {n:.2f} s ({o / n:.1f}x)" for k, (o, n) in out.items())
         + "; target <= 2 s")
     if args.campaign:
-        for tag, options in (("new", NEW), ("baseline", BASELINE)):
+        runs = [("new", NEW)] + ([("baseline", BASELINE)] if args.campaign_baseline else [])
+        for tag, options in runs:
             r, wall = _campaign(args.campaign, args.workers, tag, options)
             print(f"campaign, {tag}: {r.ran} batch draws, 40,000 s window, {args.workers} "
                   f"workers, end to end with the store: {wall:.0f} s "
