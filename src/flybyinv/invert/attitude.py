@@ -1,10 +1,16 @@
 """The attitude arc along the centre-of-mass orbit: the forward model of the attitude data.
 
 :class:`AttitudeArc` propagates the rotation and its variational equations (Euler's equation with
-the gravity-gradient torque of degree 2 or 3, paper Eqs. 7-8) on a fixed-step grid through the
-sample times, along a Kepler orbit (:mod:`flybyinv.invert.orbit`); the batch inertia fit and the
-Cramer-Rao bound are both built on it. Compiled kernel:
-:func:`flybyinv.core.invert.attitude_batch.propagate_attitude`.
+the gravity-gradient torque of degree 2 or 3, paper Eqs. 7-8) along a Kepler orbit
+(:mod:`flybyinv.invert.orbit`), either on a fixed-step grid through the sample times (the
+paper's) or on steps longer than the sample interval with dense output at the samples; the batch
+inertia fit and the Cramer-Rao bound are both built on it. Compiled kernel:
+:func:`flybyinv.core.invert.attitude_dense.propagate_attitude_dense`.
+
+Step rule (issue 9): :func:`graded_steps` grades the steps by the dynamics (rotation rate and
+tidal time scale ``|r|/|v|``); :func:`checked_arc` picks the coarsest such grid whose propagation
+error, estimated by step halving and whitened by the data's sigmas, has norm <= ``STEP_TOL``
+(0.01): no least-squares estimate from these residuals moves by more than 1 % of its sigma.
 """
 
 from __future__ import annotations
@@ -56,7 +62,8 @@ def _step_bounds(t, step, max_step):
 
 
 class AttitudeArc:
-    """Fixed-step grid through the sample times, the orbit at its nodes, and the propagator.
+    """RK4 step grid (through the sample times, or graded with dense output), the orbit at its
+    nodes, and the propagator.
 
     Parameters
     ----------

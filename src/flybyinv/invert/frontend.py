@@ -62,7 +62,9 @@ def invert_inertia(obs, *, method: str = "paper-pso", window=None, gm=None, trut
         the degree-3 moments and keep them when significant), ``com_offset`` ("fit"),
         ``snr_min``, ``std_max``; ``"linear"`` also ``order``, ``spacing``, ``trunc_tol``,
         ``reweight``, ``eiv_correction``, ``systematics`` (True: predicted truncation and
-        errors-in-variables biases in the covariance); see each engine's docstring.
+        errors-in-variables biases in the covariance); ``"batch"`` also ``max_step``,
+        ``dense``, ``share_start``, ``step_tol``, ``start_stride`` (speed, issue 9); see each
+        engine's docstring.
 
     Returns
     -------
