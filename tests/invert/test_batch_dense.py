@@ -1,9 +1,11 @@
 """Steps from the dynamics with dense output (issue 9, Speed): the propagation and the batch fit
 against the samples' 5 s grid."""
 
+import _synthetic as S
 import numpy as np
 import pytest
 
+import flybyinv.invert as inv
 from flybyinv.core.invert.attitude_batch import propagate_attitude
 from flybyinv.core.observe.observables import quat_multiply_many, quats_to_rotvecs
 from flybyinv.invert import moments3 as M3
@@ -115,3 +117,25 @@ def test_fast_batch_matches_the_old_path_within_a_small_fraction_of_sigma(rubble
     sig = np.sqrt(np.diag(old.covariance))
     assert np.max(np.abs(fast.x - old.x) / sig) < 0.05
     np.testing.assert_allclose(np.sqrt(np.diag(fast.covariance)), sig, rtol=1e-3)
+
+
+@pytest.mark.parametrize("spin, perigee, cadence, span", [
+    (8.7e-4, 2.0e7, 10.0, 6000.0),  # 2 h period, perigee at 20,000 km
+    (5.82e-5, 3.8e7, 60.0, 40000.0),  # coarse tracking: 60 s samples (old grid: 5 s steps)
+    (3.0e-3, 3.8e7, 2.0, 3000.0),  # 35 min period, dense sampling
+])
+def test_fast_path_on_other_bodies_spins_and_tracking(spin, perigee, cadence, span):
+    """Geometries and spins none of the rule's constants were measured on (tilted ellipsoid,
+    scipy DOP853 truth, perigee mid-arc, baseline noise): same minimum to < 0.05 sigma."""
+    t = np.arange(0.0, span + 1e-9, cadence)
+    w0 = spin * np.array([0.3, 0.2, 0.93]) / np.linalg.norm([0.3, 0.2, 0.93])
+    r0, v0 = S.perigee_state(span / 2, perigee=perigee)
+    obs = S.with_noise(S.simulate(t, omega0=w0, r0=r0, v0=v0), 3)
+    fast = inv.invert_inertia(obs, method="batch")
+    old = inv.invert_inertia(obs, method="batch", dense=False, max_step=5.0, share_start=False,
+                             start_stride=1)
+    assert fast.status == old.status == 1 and fast.meta["dense_output"]
+    # the check halves the steps until the whitened error is <= 0.01 (measured 1e-3 .. 4e-3)
+    assert fast.meta["step_grid"]["error_norm"] <= 0.01
+    sig = np.sqrt(np.diag(old.covariance))
+    assert np.max(np.abs(fast.x - old.x) / sig) < 0.05  # measured <= 3.4e-4
