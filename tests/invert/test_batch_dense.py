@@ -8,6 +8,7 @@ import pytest
 import flybyinv.invert as inv
 from flybyinv.core.invert.attitude_batch import propagate_attitude
 from flybyinv.core.observe.observables import quat_multiply_many, quats_to_rotvecs
+from flybyinv.errors import EstimationError
 from flybyinv.invert import moments3 as M3
 from flybyinv.invert.attitude import AttitudeArc, checked_arc, graded_steps
 from flybyinv.invert.common.validate import observation_window
@@ -82,6 +83,19 @@ def test_dense_output_agrees_with_the_cadence_steps_and_its_error_estimate(rubbl
     q_p, w_p, _ = picked.propagate(q0, w0, ratios, u, Z0[:, :18])
     true_norm = float(np.linalg.norm(_whitened(q_p, w_p, q_r, w_r, s_att, s_w)))
     assert 0.5 < info["error_norm"] / true_norm < 2.0, (info, true_norm)
+
+
+def test_bad_step_boundaries_are_refused(rubble):
+    sim, tp = rubble
+    win, orbit, _, _ = _case(sim, tp, 200.0)
+    with pytest.raises(EstimationError, match="`step` boundaries"):
+        AttitudeArc(win.t, orbit, GM, step=np.array([win.t[0], win.t[0]]))
+    obs = observe(sim.trajectory, sim.body.com_offset, window=(tp - 200.0, tp + 200.0),
+                  meta={"gm": GM})
+    for bad, name in (({"step_tol": 0.0}, "step_tol"), ({"start_stride": 0}, "start_stride"),
+                      ({"dense": "yes"}, "dense"), ({"share_start": 1}, "share_start")):
+        with pytest.raises(EstimationError, match=f"`{name}`"):
+            inv.invert_inertia(obs, method="batch", **bad)
 
 
 def test_noise_free_or_very_precise_data_keep_the_sample_grid(rubble):

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..core.invert.attitude_dense import propagate_attitude_dense
 from ..core.observe.observables import quat_multiply_many, quats_to_rotvecs
+from ..errors import EstimationError
 from .common import moments3 as M3
 from .common.wls import inertia_matrix, skew, that_vector
 from .orbit import kepler_states, orbit_stm
@@ -50,9 +51,10 @@ def _step_bounds(t, step, max_step):
         n_steps = max(1, math.ceil(span / min(float(step), float(max_step)) - 1e-9))
         b = t0 + span * (np.arange(n_steps + 1) / n_steps)
     else:
-        b = np.asarray(step, dtype=float)
+        b = np.array(step, dtype=float)
         if b.ndim != 1 or b.size < 2 or not np.all(np.diff(b) > 0):
-            raise ValueError("`step` boundaries must be an increasing 1-D array of >= 2 times")
+            raise EstimationError("`step` boundaries must be an increasing 1-D array of >= 2 "
+                                  "times (s)")
         m = np.maximum(1, np.ceil(np.diff(b) / max_step - 1e-9)).astype(int)
         if np.any(m > 1):
             b = np.r_[np.concatenate([b[i] + (b[i + 1] - b[i]) * np.arange(m[i]) / m[i]
