@@ -147,28 +147,8 @@ def linear(win, *, gm, truth=None, gen=None, seed=None, order=4, spacing="auto",
           "trunc_tol": trunc_tol, "snr_min": snr_min, "std_max": std_max, "reweight": reweight,
           "eiv_correction": eiv_correction, "systematics": systematics}
     if moments3 == "auto" and octupole_bound is not None:
-        return _degree_by_bound(kw, float(octupole_bound))
+        return E.degree_by_bound(_linear_fixed, kw, float(octupole_bound))
     return fit_torque_degree(_linear_fixed, moments3, octupole_bound=octupole_bound, **kw)
-
-
-def _degree_by_bound(kw, bound):
-    """``moments3="auto"`` with an a-priori octupole bound (:func:`linear`)."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        e2 = _linear_fixed(moments3=False, octupole_bound=bound, **kw)
-    check = e2.meta.get("octupole_check")
-    frac = max(check["bias_bound_over_sigma"]) if check else 0.0
-    if check is None or (frac <= E.BIAS_MAX_FRAC and check["shift_pvalue"] >= E.DEGREE3_P):
-        for w in caught:  # degree 2 kept: its own warnings stand
-            warnings.warn(w.message, w.category, stacklevel=4)
-        e2.meta["torque_degree_rule"] = (f"degree 2: an octupole within {bound:g} m biases the "
-                                         f"ratios by at most {frac:.3g} sigma")
-        return e2
-    e3 = _linear_fixed(moments3=True, **kw)
-    e3.meta["octupole_bound"] = bound
-    e3.meta["torque_degree_rule"] = (f"degree 3: an octupole within {bound:g} m could bias the "
-                                     f"degree-2 ratios by {frac:.3g} sigma")
-    return e3
 
 
 def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", com_offset="fit",

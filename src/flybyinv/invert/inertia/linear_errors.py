@@ -9,6 +9,8 @@ centre-of-mass offset as a consider covariance, and the bound on the bias of a l
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from scipy import stats
 
@@ -196,3 +198,26 @@ def eiv_bias(C, Hinv, Ihat, w_i, S_st, s_w_i, Gt, Gcols, Srb):
 
 
 _COMPS = {0: (1, 1), 1: (2, 2), 2: (0, 1), 3: (0, 2), 4: (1, 2)}
+
+
+def degree_by_bound(fit, kw, bound):
+    """``moments3="auto"`` with an a-priori octupole bound: ``fit`` (the fixed-degree closed
+    form, keywords ``kw``) at degree 2 with the bound check, kept unless an octupole within
+    ``bound`` (m) could bias it beyond ``BIAS_MAX_FRAC`` sigma or the shift test rejects it;
+    else the degree-3 fit."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        e2 = fit(moments3=False, octupole_bound=bound, **kw)
+    check = e2.meta.get("octupole_check")
+    frac = max(check["bias_bound_over_sigma"]) if check else 0.0
+    if check is None or (frac <= BIAS_MAX_FRAC and check["shift_pvalue"] >= DEGREE3_P):
+        for w in caught:  # degree 2 kept: its own warnings stand
+            warnings.warn(w.message, w.category, stacklevel=4)
+        e2.meta["torque_degree_rule"] = (f"degree 2: an octupole within {bound:g} m biases the "
+                                         f"ratios by at most {frac:.3g} sigma")
+        return e2
+    e3 = fit(moments3=True, **kw)
+    e3.meta["octupole_bound"] = bound
+    e3.meta["torque_degree_rule"] = (f"degree 3: an octupole within {bound:g} m could bias the "
+                                     f"degree-2 ratios by {frac:.3g} sigma")
+    return e3
