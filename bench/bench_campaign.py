@@ -11,8 +11,8 @@ Measures, in one run and on one machine (ratios from the same run):
    single-threaded worker processes against the 2-process local pool (target <= 10 %).
 
 Worker start-up and the parent's fixed part (truth simulation, Cramér–Rao rows) are excluded
-from 2 and 3: the pools are started (and numba loaded) before timing, and the fixed part is
-measured alone and subtracted. Usage::
+from 2 and 3: the pools are started and warmed (one draw per worker, so every numba kernel is
+loaded) before timing, and the fixed part is measured alone and subtracted. Usage::
 
     FLYBYINV_NUM_THREADS=1 python bench/bench_campaign.py [--draws 100] [--scaling-draws 24]
 """
@@ -101,6 +101,8 @@ def main():
     per = {}
     for w in (1, 2):
         pool = _warm_pool(w)
+        # one draw per worker first: every numba kernel a draw uses loaded in every worker
+        _timed(_campaign(2 * w, f"warm-pool{w}"), tmp / f"warm-pool{w}.sqlite", executor=pool)
         r, wall = _timed(_campaign(n, f"pool{w}"), tmp / f"pool{w}.sqlite", executor=pool)
         pool.shutdown()
         per[w] = (wall - fixed) / n
@@ -116,6 +118,7 @@ def main():
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
         client.run(_load, 0)
+        _timed(_campaign(4, "warm-dask"), tmp / "warm-dask.sqlite", executor=client)
         r, wall = _timed(_campaign(n, "dask"), tmp / "dask.sqlite", executor=client)
     dask = (wall - fixed) / n
     print(f"[3] Dask LocalCluster, 2 workers: {1 / dask:.3f} draws/s ({dask:.2f} s per draw); "

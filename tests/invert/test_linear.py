@@ -324,3 +324,18 @@ def test_octupole_bound_is_validated(scipy_perigee):
     for bad in (-1.0, float("nan"), "big", True):
         with pytest.raises(EstimationError, match="octupole_bound"):
             inv.invert_inertia(obs, method="linear", octupole_bound=bad)
+
+
+def test_triangular_3x3_solves_match_lapack():
+    """The vectorised substitutions of the weighted solve against numpy's batched LAPACK solve,
+    on 500 random well-conditioned Cholesky factors: agreement to 1e-12 relative (a few ulps of
+    the condition number <= ~100 of these factors)."""
+    from flybyinv.invert.common.wls import _lower_solve3, _upper_solve3
+    rng = np.random.default_rng(3)
+    M = rng.standard_normal((500, 3, 3))
+    L = np.linalg.cholesky(M @ np.swapaxes(M, 1, 2) + 0.5 * np.eye(3))
+    B = rng.standard_normal((500, 3, 7))
+    ref_l = np.linalg.solve(L, B)
+    ref_u = np.linalg.solve(np.swapaxes(L, 1, 2), B)
+    np.testing.assert_allclose(_lower_solve3(L, B), ref_l, rtol=1e-12, atol=1e-12 * np.abs(ref_l).max())
+    np.testing.assert_allclose(_upper_solve3(L, B), ref_u, rtol=1e-12, atol=1e-12 * np.abs(ref_u).max())

@@ -83,7 +83,7 @@ def weighted_solve(A, C):
     singular values of the column-scaled whitened design, chi2.
     """
     L = np.linalg.cholesky(C)
-    Aw = np.linalg.solve(L, A)  # L^-1 A  (whitening)
+    Aw = _lower_solve3(L, A)  # L^-1 A  (whitening)
     B = Aw[:, :, 1:].reshape(-1, A.shape[2] - 1)
     a = Aw[:, :, 0].reshape(-1)
     scale = np.linalg.norm(B, axis=0)
@@ -100,11 +100,32 @@ def weighted_solve(A, C):
     Hinv = ((Vt.T * inv_s ** 2) @ Vt) / np.outer(scale, scale)
     # G_k = W_k B_k H^-1 = L_k^-T (L_k^-1 B_k) H^-1
     Bw = Aw[:, :, 1:]
-    G = np.linalg.solve(np.swapaxes(L, 1, 2), Bw @ Hinv)
+    G = _upper_solve3(L, Bw @ Hinv)
     white = (Bw @ x + Aw[:, :, 0])
     chi2 = float(np.sum(white ** 2))
     sv = s / s[0] if s.size and s[0] > 0 else s
     return x, Hinv, G, white, sv, chi2, bool(np.any(s <= tiny))
+
+
+def _lower_solve3(L, B):
+    """``L^-1 B`` for lower-triangular (n, 3, 3) ``L`` and (n, 3, P) ``B`` (forward
+    substitution, vectorised over n: ~10x faster than a batched LAPACK solve of 3x3 systems)."""
+    X = np.empty_like(B, dtype=float)
+    X[:, 0] = B[:, 0] / L[:, 0, 0, None]
+    X[:, 1] = (B[:, 1] - L[:, 1, 0, None] * X[:, 0]) / L[:, 1, 1, None]
+    X[:, 2] = (B[:, 2] - L[:, 2, 0, None] * X[:, 0] - L[:, 2, 1, None] * X[:, 1]) \
+        / L[:, 2, 2, None]
+    return X
+
+
+def _upper_solve3(L, B):
+    """``L^-T B`` for lower-triangular (n, 3, 3) ``L`` (back substitution on its transpose)."""
+    X = np.empty_like(B, dtype=float)
+    X[:, 2] = B[:, 2] / L[:, 2, 2, None]
+    X[:, 1] = (B[:, 1] - L[:, 2, 1, None] * X[:, 2]) / L[:, 1, 1, None]
+    X[:, 0] = (B[:, 0] - L[:, 1, 0, None] * X[:, 1] - L[:, 2, 0, None] * X[:, 2]) \
+        / L[:, 0, 0, None]
+    return X
 
 
 def regularise(C):
