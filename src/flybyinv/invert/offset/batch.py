@@ -21,7 +21,7 @@ from .joint import joint, validate_options
 
 
 def batch_com(win, *, gm, bounds, inertia=None, truth=None, gen=None, seed=None,
-              moments3="auto", velocities=True, std_max_frac=0.05, max_step=5.0,
+              moments3="auto", velocities=True, std_max_frac=0.05, max_step=None,
               max_nfev=30) -> ComOffsetEstimate:
     """Engine of ``invert_com_offset(method="batch")``: the joint fit with the *fitted* attitude.
 
@@ -29,6 +29,7 @@ def batch_com(win, *, gm, bounds, inertia=None, truth=None, gen=None, seed=None,
     refits ``[r_c(t0), v_c(t0), c]`` with ``R(t)``, ``omega(t)`` from the batch instead of the
     noisy observed attitude (removing the errors-in-variables term ``R_obs c``, ~2 mm at
     baseline noise). The attitude batch estimate is kept in ``meta['attitude_batch']``.
+    ``max_step`` (s): cap on its RK4 steps (None: the checked graded steps of the batch fit).
     """
     t_wall = time.perf_counter()
     first = joint_fit(win, gm=gm, velocities=velocities, max_nfev=max_nfev)
@@ -54,6 +55,8 @@ def validate_batch_options(options, truth):
     validate_options({k: v for k, v in options.items() if k in ("std_max_frac", "velocities",
                                                                   "max_nfev")}, truth)
     moments3_mode(options.get("moments3", "auto"))
-    ms = options.get("max_step", 5.0)
-    if not (isinstance(ms, (int, float)) and math.isfinite(ms) and ms > 0):
-        raise EstimationError(f"`max_step` must be a finite number of seconds > 0, got {ms!r}")
+    ms = options.get("max_step")
+    if ms is not None and (isinstance(ms, bool) or not isinstance(ms, (int, float))
+                           or not math.isfinite(ms) or ms <= 0):
+        raise EstimationError(f"`max_step` must be None or a finite number of seconds > 0, got "
+                              f"{ms!r}")
