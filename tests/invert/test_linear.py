@@ -292,9 +292,12 @@ def test_octupole_bound_flags_the_degree2_bias_near_perigee(rubble):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         e3 = inv.invert_inertia(obs, method="linear", moments3=True)
-        e0 = inv.invert_inertia(obs, method="linear", spacing=e2.meta["stencil_spacing"])
     assert np.all(np.abs(e3.x - truth) / np.sqrt(np.diag(e3.covariance)) < 5)
-    assert e0.meta["octupole_bound"] is None and "octupole_check" not in e0.meta
+    # no bound: the estimate still says how small an octupole would bias it (measured ~0.2 m)
+    with pytest.warns(Warning, match="the sigma assumes no octupole torque"):
+        e0 = inv.invert_inertia(obs, method="linear")
+    assert e0.meta["octupole_bound"] is None and e0.status == 1
+    assert min(e0.meta["octupole_check"]["octupole_for_threshold_m"]) < 10.0
     # moments3="auto" with the bound: the degree follows it (degree 3 here), same answer as True
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -313,6 +316,12 @@ def test_octupole_bound_far_from_earth_is_not_flagged(rubble):
         est = inv.invert_inertia(obs, method="linear", octupole_bound=71.0)
     assert est.status == 1
     assert max(est.meta["octupole_check"]["bias_bound_over_sigma"]) < 0.3
+    # no bound: an octupole would need ~175 m (measured) to bias it by 0.3 sigma; no warning
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        e0 = inv.invert_inertia(obs, method="linear")
+    assert min(e0.meta["octupole_check"]["octupole_for_threshold_m"]) > 10.0
+    assert not [w for w in caught if "octupole" in str(w.message)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ea = inv.invert_inertia(obs, method="linear", moments3="auto", octupole_bound=71.0)

@@ -47,10 +47,8 @@ calibration harness), the Richardson truncation ``b_t`` (4-10 sigma at 600 s cad
 its own noise (positive-part James-Stein), and 30 % of the EIV correction; the second-order
 attitude term of the weights is in the sandwich too, with a warning when it carries over a
 quarter of a ratio's variance (nearly noise-free omega). ``meta['sigma_noise_only']`` keeps the
-noise part. A left-out octupole is absorbed into the ratios and cannot be tested on the arc
-(with the degree-3 moments free, sigma is 5-50x larger); given ``octupole_bound`` (m, on
-``|T3|/Ixx``) its worst-case bias is bounded and flagged (status -6); without, the sigma
-assumes no octupole torque (``meta['octupole_bound']`` None).
+noise part. A left-out octupole is absorbed into the ratios and cannot be tested on the arc;
+``octupole_bound`` bounds its bias (:mod:`.linear_errors`).
 
 Torque degree: ``moments3`` False (default), True or "auto" (fit the degree-3 moments, keep them
 when significant: :func:`flybyinv.invert.common.trust.fit_torque_degree`; not the default here,
@@ -189,12 +187,9 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", co
     systematics : bool
         Add the predicted biases to the covariance (default; module docstring).
     octupole_bound : float, optional
-        A-priori bound on ``|T_3| / Ixx`` (m, Euclidean norm of the ten normalised degree-3
-        integrals about the centre of mass). At degree 2 the fit is then repeated at the same
-        stencil step with the degree-3 moments, and the worst-case bias of the degree-2 ratios
-        from an octupole within the bound is compared with sigma (status -6 above
-        ``BIAS_MAX_FRAC``; :func:`.linear_errors.octupole_bias`). A generous bound is 0.3 x the body's largest
-        radius from its centre of mass (the bilobed Apophis models: 0.085 R).
+        A-priori bound on ``|T_3| / Ixx`` (m; 0.3 x the body's largest radius is generous): at
+        degree 2 the worst-case octupole bias is bounded and flagged (status -6); without it the
+        estimate warns when an octupole under 10 m would bias it (:mod:`.linear_errors`).
     """
     t_wall = time.perf_counter()
     h = check_uniform(win.t)
@@ -303,11 +298,17 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", co
         warnings.warn(msg, EstimateWarning, stacklevel=4)
     status = check_model(meta, status, fs, "linear")
     meta["octupole_bound"] = octupole_bound
-    if not moments3 and not noise_free and octupole_bound is not None:
+    if not moments3 and not noise_free and status > 0:
         ctx3 = _Context(win, h, order, gm, True, s, r_b, R, s_w, s_a, s_r)
         ctx3.set_tensor(np.r_[x[:5], np.zeros(ctx3.B3.shape[1])])
-        status = E.octupole_bias(meta, status, ctx3.solve(k, diagnostics=True), x, cov_noise,
-                                 cov, float(octupole_bound))
+        if octupole_bound is None:  # the regression of the ratios on the moments only
+            try:
+                E.octupole_sensitivity(meta, ctx3.solve(k), cov)
+            except np.linalg.LinAlgError:  # degree-3 design not solvable on this arc
+                meta["octupole_check"] = None
+        else:
+            status = E.octupole_bias(meta, status, ctx3.solve(k, diagnostics=True), x,
+                                     cov_noise, cov, float(octupole_bound))
     return InertiaEstimate(
         x=ratios, names=RATIO_NAMES, truth=truth, errors=relative_errors(ratios, truth),
         fitness=chi2, nit=1 + reweight, nfev=ctx.nsolve, wall_time=time.perf_counter() - t_wall,

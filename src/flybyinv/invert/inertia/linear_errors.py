@@ -16,6 +16,7 @@ from scipy import stats
 
 from ...body.mass_model import RATIO_NAMES
 from ...core.invert.attitude_batch import T2_FROM_INERTIA, torque_gradient_columns
+from ...errors import EstimateWarning
 from ..common.adequacy import ModelErrorWarning
 from ..common.trust import STATUS_BIASED, STATUS_MODEL_REJECTED, flag
 from ..common.wls import gyro_jacobian, skew
@@ -83,6 +84,34 @@ def octupole_bias(meta, status, sol3, x, cov2, cov, bound):
                       f"{BIAS_MAX_FRAC:g}) at degree 2; refit with moments3=True (or "
                       f"method='batch')", stacklevel=5)
     return status
+
+
+OCTUPOLE_SMALL_M = 10.0
+"""Without ``octupole_bound``: warn when an octupole smaller than this (m, ``|T3|/Ixx``; a
+~100 m irregular body has ~8 m) could bias a degree-2 ratio by ``BIAS_MAX_FRAC`` sigma."""
+
+
+def octupole_sensitivity(meta, sol3, cov):
+    """Without an a-priori bound: the octupole ``|T3|/Ixx`` (m) that biases the degree-2 ratios
+    by ``BIAS_MAX_FRAC`` sigma, from the regression ``K`` of :func:`octupole_bias` (``sol3``: a
+    degree-3 solve at the same stencil step, ``Hinv`` only). Below ``OCTUPOLE_SMALL_M`` the
+    estimate warns that its sigma rests on the assumption of no octupole torque."""
+    P = sol3["Hinv"]
+    K = P[:5, 5:] @ np.linalg.pinv(P[5:, 5:], hermitian=True)
+    per_m = np.linalg.norm(K, axis=1)
+    sig = np.sqrt(np.clip(np.diag(cov)[:5], 0.0, None))
+    x_m = BIAS_MAX_FRAC * sig / np.maximum(per_m, 1e-300)
+    i = int(np.argmin(x_m))
+    meta["octupole_check"] = {"bound_m": None, "bias_per_m": per_m.tolist(),
+                              "octupole_for_threshold_m": x_m.tolist()}
+    if x_m[i] < OCTUPOLE_SMALL_M:
+        msg = (f"linear: the sigma assumes no octupole torque, which this arc cannot test: an "
+               f"octupole as small as |T3/Ixx| = {x_m[i]:.3g} m (a body of a few tens of metres "
+               f"has one) biases {RATIO_NAMES[i]} by {BIAS_MAX_FRAC:g} sigma; pass "
+               f"octupole_bound (m; 0.3 x the body's largest radius is generous) to check it, "
+               f"or use moments3=True or method='batch'")
+        meta.setdefault("flags", []).append({"status": 0, "message": msg})
+        warnings.warn(msg, EstimateWarning, stacklevel=5)
 
 
 def com_covariance(com_est, com_offset):

@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import functools
+import warnings
 
 from ..common.segments import has_gaps, per_segment_inertia
 from . import integral as _integral
@@ -34,5 +35,8 @@ integral = gap_aware(_integral.integral, "integral")
 
 
 def linear_start(win, **kwargs):
-    """Closed-form ("linear") estimate as a start for the batch fit, per segment with gaps."""
-    return linear(win, **kwargs)
+    """Closed-form ("linear") estimate as a start for the batch fit, per segment with gaps (its
+    no-octupole caveat is not the batch fit's, which fits the moments itself)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="linear: the sigma assumes no octupole")
+        return linear(win, **kwargs)
