@@ -239,7 +239,8 @@ def _accuracy_map(summary: CampaignSummary, scan_rows: list) -> None:
             for p in params:
                 st, b = summary.stat(s, ci, e["name"], p), bconf and summary.stat(
                     s, bconf["configuration_index"], e["name"], p)
-                if not st or not b or st["crb"] is None or b["rms_over_crb"] is None:
+                if not st or not b or st["crb"] is None or b["rms_over_crb"] is None \
+                        or st["rms"] is None:  # no finite estimate in this configuration
                     continue
                 pred = b["rms_over_crb"] * st["crb"]
                 summary.confirmation.append({

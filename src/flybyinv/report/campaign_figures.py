@@ -68,8 +68,8 @@ def sensitivity_figure(panels: list, params: tuple, title: str, value_label: str
     rows = sorted({p[0] for p in panels}, key=[p[0] for p in panels].index)
     cols = sorted({p[1] for p in panels}, key=[p[1] for p in panels].index)
     fig, axes = plt.subplots(len(rows), len(cols), figsize=(3.6 * len(cols),
-                                                            2.2 * len(rows) + 0.6),
-                             squeeze=False)
+                                                            2.4 * len(rows) + 0.6),
+                             squeeze=False, gridspec_kw={"hspace": 0.5})
     finite = np.concatenate([np.ravel(m[np.isfinite(m) & (m > 0)]) for *_, m in panels] or
                             [np.array([1.0])])
     vmin, vmax = (np.log10(finite.min()), np.log10(finite.max())) if finite.size else (0, 1)
@@ -80,12 +80,17 @@ def sensitivity_figure(panels: list, params: tuple, title: str, value_label: str
             lm = np.log10(np.where(m > 0, m, np.nan))
         im = ax.imshow(lm, cmap="viridis", vmin=vmin, vmax=max(vmax, vmin + 1e-9),
                        aspect="auto")
+        mid = 0.5 * (vmin + vmax)
         for (i, j), v in np.ndenumerate(m):
-            if np.isfinite(v):
-                ax.text(j, i, f"{v:.1e}", ha="center", va="center", fontsize=6, color="w")
-        ax.set_xticks(range(len(params)), [_LABELS.get(p, p) for p in params], fontsize=7)
+            if np.isfinite(v):  # dark text on the bright end of viridis
+                ax.text(j, i, f"{v:.1e}", ha="center", va="center", fontsize=6,
+                        color="k" if np.isfinite(lm[i, j]) and lm[i, j] > mid else "w")
+        # the parameter without its unit (the unit is in the colour bar's label)
+        ax.set_xticks(range(len(params)), [_LABELS.get(p, p).split(" (")[0] for p in params],
+                      fontsize=7)
+        first = next(p[2] for p in panels if p[0] == r)  # the row's first panel's sources
         ax.set_yticks(range(len(sources)), [SOURCE_LABELS.get(x, x) for x in sources]
-                      if cols.index(c) == 0 else [], fontsize=7)
+                      if cols.index(c) == 0 or list(sources) != list(first) else [], fontsize=7)
         ax.set_title(f"{r}: {c}", fontsize=8)
     if im is not None:
         fig.colorbar(im, ax=axes.ravel().tolist(), label=f"log10 {value_label}", shrink=0.8)
