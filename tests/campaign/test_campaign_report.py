@@ -83,3 +83,39 @@ def test_section33_small_campaign_and_its_report_section(reference_store, tmp_pa
     text = "\n".join(lines)
     assert lines[0].startswith("## Section 3.3") and "the paper's statements" in text
     assert (tmp_path / "report.md").is_file() and (tmp_path / "comparison.csv").is_file()
+
+
+def test_confirmation_skips_a_configuration_with_no_trusted_estimate(tiny, tmp_path):
+    """Regression (the full paper-section-3.3 run): an estimator that flags every draw of an
+    accuracy point (the paper's Kepler fit, status -2 throughout) has no RMS there; the report is
+    still written, without a confirmation row for it."""
+    import sqlite3
+    import tomllib
+    from pathlib import Path
+
+    from flybyinv.campaign.executors import SequentialExecutor
+    from flybyinv.campaign.run import run_campaign
+    from flybyinv.campaign.spec import parse_campaign
+
+    data = tomllib.loads((Path(__file__).parent / "tiny.toml").read_text())
+    data["campaign"]["draws"] = 2
+    data["sweep"].append({"name": "acc", "sources": ["position"], "factors": [10],
+                          "others": "baseline"})
+    camp = parse_campaign(data, source="tiny+acc")
+    store = tmp_path / "acc.sqlite"
+    run_campaign(camp, store, executor=SequentialExecutor(), progress=False)
+    con = sqlite3.connect(str(store))
+    ci = con.execute("SELECT configuration_index FROM configurations WHERE sweep = 'acc'"
+                     ).fetchone()[0]
+    with con:  # baseline trusted (it sets the efficiency), the accuracy point not at all
+        con.execute("UPDATE results SET status = CASE configuration_index WHEN ? THEN -2 "
+                    "ELSE 1 END WHERE estimator = 'joint'", (ci,))
+    con.close()
+    s = summarise(store)
+    st = s.stat(0, ci, "joint", "rho_x")
+    assert st["rms"] is None and st["crb"] is not None
+    assert s.stat(0, 0, "joint", "rho_x")["rms_over_crb"] is not None
+    paths = write_campaign_report(s, tmp_path / "rep")
+    assert paths["report"].exists()
+    assert not [r for r in s.confirmation if r["estimator"] == "joint" and
+                r["configuration"].startswith("acc")]
