@@ -8,7 +8,9 @@ Measures, in one run and on one machine (ratios from the same run):
    local processes (issue 9 target: <= 30 s on 2 cores);
 2. draws/s with 1 and 2 local workers on ``--scaling-draws`` draws (target >= 1.7x);
 3. the Dask overhead per task: the same draws on a ``distributed.LocalCluster`` of 2
-   single-threaded worker processes against the 2-process local pool (target <= 10 %).
+   single-threaded worker processes against the 2-process local pool (target <= 10 %), and of 1
+   worker against the 1-process pool (a core left for the scheduler, nanny and client, as on a
+   cluster whose scheduler has its own machine).
 
 Worker start-up and the parent's fixed part (truth simulation, Cramér–Rao rows) are excluded
 from 2 and 3: the pools are started and warmed (one draw per worker, so every numba kernel is
@@ -114,16 +116,20 @@ def main():
     except ImportError:
         print("[3] Dask not installed: skipped")
         return
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
-        client.run(_load, 0)
-        _timed(_campaign(4, "warm-dask"), tmp / "warm-dask.sqlite", executor=client)
-        r, wall = _timed(_campaign(n, "dask"), tmp / "dask.sqlite", executor=client)
-    dask = (wall - fixed) / n
-    print(f"[3] Dask LocalCluster, 2 workers: {1 / dask:.3f} draws/s ({dask:.2f} s per draw); "
-          f"overhead per task vs the 2-process pool {100 * (dask - per[2]) / per[2]:+.1f} % "
-          "(target <= 10 %)")
+    for w in (2, 1):
+        with distributed.LocalCluster(n_workers=w, threads_per_worker=1, processes=True,
+                                      dashboard_address=None) as cluster, \
+                distributed.Client(cluster) as client:
+            client.run(_load, 0)
+            _timed(_campaign(2 * w, f"warm-dask{w}"), tmp / f"warm-dask{w}.sqlite",
+                   executor=client)
+            r, wall = _timed(_campaign(n, f"dask{w}"), tmp / f"dask{w}.sqlite", executor=client)
+        dask = (wall - fixed) / n
+        where = ("the scheduler, nannies and client share the 2 cores with the workers" if w == 2
+                 else "a core left for the scheduler, nanny and client")
+        print(f"[3] Dask LocalCluster, {w} worker(s): {1 / dask:.3f} draws/s ({dask:.2f} s per "
+              f"draw); overhead per task vs the {w}-process pool "
+              f"{100 * (dask - per[w]) / per[w]:+.1f} % (target <= 10 %; {where})")
     print("note: timings on a shared, loaded machine vary by tens of per cent between runs")
 
 
