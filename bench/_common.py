@@ -56,3 +56,18 @@ def best_times_interleaved(fns: dict, repeat: int = 15) -> dict:
             fn()
             best[name] = min(best[name], time.perf_counter() - t0)
     return best
+
+
+def paper_window_campaign(name: str, method: str, draws: int, options: dict | None = None):
+    """A one-estimator campaign on the paper's rubble pile, window and cadence (0-40,000 s at
+    5 s, baseline noise, seed 1), parsed: the campaign the throughput benchmarks time."""
+    from flybyinv.campaign.spec import parse_campaign
+
+    est = {"name": method, "family": "inertia", "method": method}
+    if options:
+        est["options"] = dict(options)
+    data = {"campaign": {"name": name, "scenarios": ["paper-apophis-rubble-pile"], "seed": 1,
+                         "draws": int(draws)},
+            "observation": {"cadence": 5.0, "window": [0.0, 40000.0]},
+            "estimator": [est], "configuration": [{"name": "baseline"}]}
+    return parse_campaign(data, source=name)

@@ -38,6 +38,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from _common import paper_window_campaign
 
 from flybyinv.invert import invert_inertia
 from flybyinv.observe import NoiseModel, observe
@@ -46,26 +47,6 @@ from flybyinv.scenarios import load_scenario, simulate
 BASELINE = {"dense": False, "max_step": 5.0, "share_start": False, "start_stride": 1}
 NEW: dict = {}
 
-CAMPAIGN = """
-[campaign]
-name = "bench-batch-{tag}"
-scenarios = ["paper-apophis-rubble-pile"]
-seed = 1
-draws = {draws}
-
-[observation]
-cadence = 5.0
-window = [0.0, 40000.0]
-
-[[estimator]]
-name = "batch"
-family = "inertia"
-method = "batch"
-options = {options}
-
-[[configuration]]
-name = "baseline"
-"""
 
 
 def _fit(obs, body, seed, opts):
@@ -126,14 +107,8 @@ def _window(sim, window, draws, agree):
 
 
 def _campaign(draws, workers, tag, options):
-    import tomllib
-
     from flybyinv.campaign.run import run_campaign
-    from flybyinv.campaign.spec import parse_campaign
-    opts = "{" + ", ".join(f"{k} = {str(v).lower() if isinstance(v, bool) else v}"
-                           for k, v in options.items()) + "}"
-    c = parse_campaign(tomllib.loads(CAMPAIGN.format(draws=draws, tag=tag, options=opts)),
-                       source=f"bench-batch-{tag}")
+    c = paper_window_campaign(f"bench-batch-{tag}", "batch", draws, options)
     store = Path(tempfile.mkdtemp(prefix="bench-batch-")) / f"{tag}.sqlite"
     t0 = time.perf_counter()
     r = run_campaign(c, store, progress=False, workers=workers)

@@ -26,34 +26,11 @@ import tempfile
 import time
 from pathlib import Path
 
-CAMPAIGN = """
-[campaign]
-name = "bench-linear"
-scenarios = ["paper-apophis-rubble-pile"]
-seed = 1
-draws = {draws}
-
-[observation]
-cadence = 5.0
-window = [0.0, 40000.0]
-
-[[estimator]]
-name = "linear"
-family = "inertia"
-method = "linear"
-
-[[configuration]]
-name = "baseline"
-"""
+from _common import paper_window_campaign
 
 
 def _campaign(draws: int, tag: str):
-    import tomllib
-
-    from flybyinv.campaign.spec import parse_campaign
-    data = tomllib.loads(CAMPAIGN.format(draws=draws))
-    data["campaign"]["name"] = f"bench-{tag}"
-    return parse_campaign(data, source=f"bench-{tag}")
+    return paper_window_campaign(f"bench-{tag}", "linear", draws)
 
 
 def _timed(campaign, store, **kw):
