@@ -175,3 +175,27 @@ def test_store_refuses_draws_from_edited_code(reference_store, tiny, tmp_path):
     with pytest.raises(CampaignError, match=r"other flybyinv code \(source digest "
                        r"feedfacecafe"):
         open_store(copy, tiny)
+
+
+def test_linear_in_a_campaign_bounds_the_octupole_by_the_body(monkeypatch):
+    """The campaign knows the body (its truth's bounding box): `linear` gets
+    octupole_bound = 0.3 x the largest half-extent, as `flybyinv invert --body` does, unless the
+    campaign file sets it or fits the moments."""
+    import flybyinv.invert as inv
+    from flybyinv.campaign import draw
+
+    seen = []
+
+    def fake(obs, **kw):
+        seen.append(kw)
+        raise RuntimeError("stop here")  # stored as a failed draw; the options are what matter
+
+    monkeypatch.setattr(inv, "invert_inertia", fake)
+    truth = {"ratios": np.ones(5), "bounds": np.array([[-120.0, 110.0], [-250.0, 240.0],
+                                                       [-170.0, 160.0]])}
+    draw._one_estimate(("lin", "inertia", "linear", {}), None, truth, None)
+    draw._one_estimate(("lin", "inertia", "linear", {"octupole_bound": 5.0}), None, truth, None)
+    draw._one_estimate(("lin", "inertia", "linear", {"moments3": True}), None, truth, None)
+    assert seen[0]["octupole_bound"] == pytest.approx(0.3 * 250.0, rel=1e-15)
+    assert seen[1]["octupole_bound"] == 5.0
+    assert "octupole_bound" not in seen[2]

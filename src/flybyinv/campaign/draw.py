@@ -45,13 +45,21 @@ def _one_estimate(e, obs, truth, gen):
     from ..invert import invert_com_offset, invert_inertia
 
     name, family, method, options = e
+    options = dict(options)
+    if method == "linear" and family == "inertia" and "octupole_bound" not in options \
+            and options.get("moments3", False) is not True:
+        # the body is known here (as in `flybyinv invert --body`): bound the octupole the
+        # degree-2 closed form leaves out, by its largest half-extent
+        from ..invert.inertia.linear_errors import OCTUPOLE_BOUND_FRACTION
+        options["octupole_bound"] = OCTUPOLE_BOUND_FRACTION * float(
+            np.max(np.abs(truth["bounds"])))
     t0 = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
             if family == "inertia":
                 est = invert_inertia(obs, method=method, truth=truth["ratios"], rng=gen,
-                                     **dict(options))
+                                     **options)
             else:
                 est = invert_com_offset(obs, method=method, bounds=truth["bounds"],
                                         truth=truth["com_offset"], rng=gen, **dict(options))
