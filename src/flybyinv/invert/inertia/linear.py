@@ -241,7 +241,10 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", co
         cov = cov + S_c @ cov_c @ S_c.T
     b_sys = np.zeros(n_x)
     if systematics and not noise_free:
-        b_sys = E.shrunk_bias(sol["trunc"], sol["trunc_noise"])
+        trunc_noise = np.zeros((n_x, n_x)) if sol["idx2"] is None else E.truncation_noise(
+            sol["G"], ctx.maps["Ihat"], idx, sol["idx2"], sol["offs"], sol["cw"], k, h, order,
+            s_w, win.t.size)  # of the chosen step only (the ladder does not need it)
+        b_sys = E.shrunk_bias(sol["trunc"], trunc_noise)
         cov = cov + np.outer(b_sys, b_sys) + np.diag((0.3 * eiv) ** 2)
     ratios = x[:5]
     sig = np.sqrt(np.clip(np.diag(cov)[:5], 0, None))
@@ -409,8 +412,7 @@ class _Context:
         eiv = E.eiv_bias(C, Hinv, Ihat, self.win.omega[idx], S_st, self.s_w[idx], m["Gt"][idx],
                         m["Gcols"][idx], m["Srb"][idx])
         # truncation of D_k estimated from D_2k on the samples where it exists
-        trunc = np.zeros(x.size)
-        out["trunc_noise"] = np.zeros((x.size, x.size))
+        trunc, out["idx2"] = np.zeros(x.size), None
         mm = self.order // 2
         if n - 2 * mm * 2 * k > 2:
             idx2, wd2, _, _ = spaced_derivative(self.win.omega, self.h, self.order, 2 * k)
@@ -418,10 +420,9 @@ class _Context:
             pos = idx2 - idx[0]
             d[pos] = (wd2 - wd[pos]) / (2 ** self.order - 1)
             trunc = -np.tensordot(G, d @ Ihat.T, axes=([0, 1], [0, 1]))
-            out["trunc_noise"] = E.truncation_noise(G, Ihat, idx, idx2, offs, cw, k, self.h,
-                                                   self.order, self.s_w, n)
+            out["idx2"] = idx2
         # absolute errors of the ratios (i.e. relative to Ixx)
-        out.update(cov=cov, eiv=eiv, trunc=trunc, score=float(np.sum(
+        out.update(offs=offs, cw=cw, cov=cov, eiv=eiv, trunc=trunc, score=float(np.sum(
             np.diag(cov)[:5] + trunc[:5] ** 2 + (0.1 * eiv[:5]) ** 2)))
         return out
 
