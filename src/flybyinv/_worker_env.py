@@ -1,4 +1,4 @@
-"""Campaign worker-process set-up that runs before numba loads (standard library only).
+"""Campaign worker-process set-up, meant to run before numba loads (standard library at import).
 
 It sits outside ``flybyinv.campaign`` because importing that package loads numba. A process-pool
 worker gets one numba thread (``FLYBYINV_NUM_THREADS=1``, ``NUMBA_NUM_THREADS=1``): with one
@@ -18,9 +18,29 @@ SINGLE_THREAD_ENV = {"FLYBYINV_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1",
 
 
 def init_worker() -> None:
-    """Process-pool initializer: one thread per worker (set before numba is imported)."""
+    """Process-pool initializer: one thread per worker.
+
+    The environment is set for libraries not yet loaded. A spawned worker first re-imports the
+    caller's main module, so numpy (and its BLAS) or numba may already be loaded with a thread
+    per core: their thread pools are then limited at run time (``threadpoolctl``,
+    ``numba.set_num_threads``). Measured: a benchmark whose main module imported numpy ran two
+    pool workers at 0.94 s per draw instead of 0.42 s, each BLAS call oversubscribing the cores.
+    """
     os.environ.update(SINGLE_THREAD_ENV)
+    single_thread_libraries()
     tune_allocator()
+
+
+def single_thread_libraries() -> None:
+    """Limit already-loaded BLAS/OpenMP pools (threadpoolctl) and numba to one thread."""
+    import sys
+
+    if "numba" in sys.modules:  # first: it may load its OpenMP runtime
+        import numba
+        numba.set_num_threads(1)
+    if "numpy" in sys.modules or "scipy" in sys.modules:
+        from threadpoolctl import threadpool_limits
+        threadpool_limits(limits=1)
 
 
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc mallopt parameters (malloc.h)

@@ -199,3 +199,23 @@ def test_linear_in_a_campaign_bounds_the_octupole_by_the_body(monkeypatch):
     assert seen[0]["octupole_bound"] == pytest.approx(0.3 * 250.0, rel=1e-15)
     assert seen[1]["octupole_bound"] == 5.0
     assert "octupole_bound" not in seen[2]
+
+
+def test_pool_initializer_limits_libraries_loaded_before_it():
+    """A spawned worker re-imports the caller's main module first, so numpy's BLAS (and numba)
+    may be loaded before the initializer sets the environment: it must still end with one
+    thread each (measured: 0.94 s instead of 0.42 s per draw with two oversubscribed workers)."""
+    code = ("import numpy, numba\n"
+            "from flybyinv._worker_env import init_worker\n"
+            "init_worker()\n"
+            "from threadpoolctl import threadpool_info\n"
+            "n = [i['num_threads'] for i in threadpool_info()]\n"
+            "assert n and all(k == 1 for k in n), n\n"
+            "assert numba.get_num_threads() == 1\n")
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                        "NUMBA_NUM_THREADS", "FLYBYINV_NUM_THREADS")}
+    env["PYTHONPATH"] = str(SRC)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
