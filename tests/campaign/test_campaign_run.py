@@ -217,5 +217,6 @@ def test_pool_initializer_limits_libraries_loaded_before_it():
                         "NUMBA_NUM_THREADS", "FLYBYINV_NUM_THREADS")}
     env["PYTHONPATH"] = str(SRC)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=False,
                          timeout=120)
     assert out.returncode == 0, out.stderr
