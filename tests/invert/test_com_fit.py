@@ -111,3 +111,7 @@ def test_front_end_joint_and_batch(rubble):
         inv.invert_com_offset(obs, bounds=sim.body, method="joint", std_max_frac=-1.0)
     with pytest.raises(EstimationError, match="at least 4"):
         joint_fit(observation_window(_obs(sim, (0.0, 10.0)), None), gm=GM)
+    # the batch offset's max_step: None (default, the checked graded steps) or seconds > 0
+    for bad in (0.0, -5.0, float("inf"), True, "5"):
+        with pytest.raises(EstimationError, match="`max_step`"):
+            inv.invert_com_offset(obs, bounds=sim.body, method="batch", max_step=bad)
