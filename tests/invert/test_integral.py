@@ -70,3 +70,18 @@ def test_sphere_not_observable_and_options(scipy_perigee):
         inv.invert_inertia(scipy_perigee, method="integral", window_intervals=7)
     with pytest.raises(EstimationError, match="sub-windows"):
         inv.invert_inertia(scipy_perigee, method="integral", window_intervals=1600)
+
+
+def test_offset_uncertainty_enters_the_covariance(scipy_perigee):
+    """As for linear: the joint-fit offset error shifts every window's torque integral together
+    (on the calibration harness it left the best-determined direction at scatter/sigma 1.40;
+    0.90 with the consider term); a given bare vector is taken as exact."""
+    import warnings
+    obs = S.with_noise(scipy_perigee, 12)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fit = inv.invert_inertia(obs, method="integral")
+        given = inv.invert_inertia(obs, method="integral", com_offset=S.COM)
+    cons = fit.meta["com_offset_consider"]
+    assert cons is not None and all(s > 0 for s in cons["sigma_ratios_from_c"])
+    assert given.meta["com_offset_consider"] is None

@@ -52,6 +52,7 @@ from ..common.wls import (
     weighted_solve,
 )
 from ..orbit import resolve_com
+from .linear_errors import com_covariance
 
 STATUS = {
     1: "solved: closed-form weighted least squares of the integrated Euler equation",
@@ -172,7 +173,18 @@ def _solve(d, L, x_prev, passes=2):
         x, _, G, white, sv, chi2, singular = weighted_solve(A, C)
     cov = _sandwich(d, L, a, q, inertia_matrix(x[:5]), maps, G)
     return {"x": x, "cov": cov, "white": white, "sv": sv, "chi2": chi2, "singular": singular,
-            "L": L, "A": A, "a": a}
+            "L": L, "A": A, "a": a, "q": q, "G": G, "maps": maps}
+
+
+def _offset_sensitivity(d, sol):
+    """``d x / d c`` (n_x, 3): the offset shifts ``r_B`` at every sample, so every window's
+    torque integral by ``sum_l q_l G_tau`` (``G_tau = -M_r R``, the position-noise map)."""
+    _, _, Mr = sol["maps"]
+    a, q, G, L = sol["a"], sol["q"], sol["G"], sol["L"]
+    Gs = np.zeros((d.n, 3, G.shape[2]))
+    for l in range(L + 1):
+        Gs[a + l] += q[l] * G
+    return -np.einsum("kix,kij,kjl->xl", Gs, Mr, d.R)
 
 
 def _ladder(n):
@@ -248,6 +260,13 @@ def _integral_fixed(*, win, gm, truth, seed, window_intervals, com_offset, momen
         ladder = None
         sol = _solve(d, int(window_intervals), x0, passes=3)
     x, cov, L = sol["x"], sol["cov"], sol["L"]
+    # the offset's uncertainty as a consider covariance (as linear; docs/method-notes.md)
+    cov_c, consider = com_covariance(com_est, com_offset), None
+    if cov_c is not None:
+        S_c = _offset_sensitivity(d, sol)
+        cov = cov + S_c @ cov_c @ S_c.T
+        consider = {"sigma_c_m": np.sqrt(np.diag(cov_c)).tolist(), "sigma_ratios_from_c":
+                    np.sqrt(np.clip(np.diag(S_c @ cov_c @ S_c.T)[:5], 0, None)).tolist()}
     ratios = x[:5]
     sig = np.sqrt(np.clip(np.diag(cov)[:5], 0, None))
     if sol["singular"]:
@@ -268,6 +287,7 @@ def _integral_fixed(*, win, gm, truth, seed, window_intervals, com_offset, momen
         "singular_values": sol["sv"].tolist(), "sigma": sig.tolist(), "fit": fs,
         "response_rms_rad_s": response, "response_floor_rad_s": floor,
         "noise_free": d.noise_free, "moments3": None, "torque_degree": 3 if moments3 else 2,
+        "com_offset_consider": consider,
     }
     if com_est is not None:
         meta["com_fit"] = {"c": com_est["c"], "sigma_c": com_est["sigma_c"]}
