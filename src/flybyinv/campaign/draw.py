@@ -50,9 +50,8 @@ def _one_estimate(e, obs, truth, gen):
             and options.get("moments3", False) is not True:
         # the body is known here (as in `flybyinv invert --body`): bound the octupole the
         # degree-2 closed form leaves out, by its largest half-extent
-        from ..invert.inertia.linear_errors import OCTUPOLE_BOUND_FRACTION
-        options["octupole_bound"] = OCTUPOLE_BOUND_FRACTION * float(
-            np.max(np.abs(truth["bounds"])))
+        from ..invert.inertia.linear_errors import octupole_bound_for_box
+        options["octupole_bound"] = octupole_bound_for_box(truth["bounds"])
     t0 = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

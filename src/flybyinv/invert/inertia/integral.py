@@ -52,7 +52,7 @@ from ..common.wls import (
     weighted_solve,
 )
 from ..orbit import resolve_com
-from .linear_errors import com_covariance
+from .linear_errors import com_covariance, offset_consider
 
 STATUS = {
     1: "solved: closed-form weighted least squares of the integrated Euler equation",
@@ -263,10 +263,8 @@ def _integral_fixed(*, win, gm, truth, seed, window_intervals, com_offset, momen
     # the offset's uncertainty as a consider covariance (as linear; docs/method-notes.md)
     cov_c, consider = com_covariance(com_est, com_offset), None
     if cov_c is not None:
-        S_c = _offset_sensitivity(d, sol)
-        cov = cov + S_c @ cov_c @ S_c.T
-        consider = {"sigma_c_m": np.sqrt(np.diag(cov_c)).tolist(), "sigma_ratios_from_c":
-                    np.sqrt(np.clip(np.diag(S_c @ cov_c @ S_c.T)[:5], 0, None)).tolist()}
+        add, consider = offset_consider(_offset_sensitivity(d, sol), cov_c)
+        cov = cov + add
     ratios = x[:5]
     sig = np.sqrt(np.clip(np.diag(cov)[:5], 0, None))
     if sol["singular"]:

@@ -234,11 +234,11 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", co
     cov_noise = cov
     # the offset's uncertainty (joint fit, or a given estimate with a covariance) as a consider
     # covariance: r_B = R^T r_o + c shifts every torque row together
-    cov_c = E.com_covariance(com_est, com_offset)
-    S_c = None
+    cov_c, consider = E.com_covariance(com_est, com_offset), None
     if cov_c is not None:
         S_c = np.einsum("kix,kij->xj", sol["G"], ctx.maps["Gt"][idx])  # d x / d c
-        cov = cov + S_c @ cov_c @ S_c.T
+        add, consider = E.offset_consider(S_c, cov_c)
+        cov = cov + add
     b_sys = np.zeros(n_x)
     if systematics and not noise_free:
         trunc_noise = np.zeros((n_x, n_x)) if sol["idx2"] is None else E.truncation_noise(
@@ -273,10 +273,7 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", co
         "torque_degree": 3 if moments3 else 2,
         "truncation_bias_estimated": sol["trunc"][:5].tolist(), "spacing_scores": ladder,
         "truncation_bias_in_covariance": b_sys[:5].tolist(),
-        "com_offset_consider": None if cov_c is None else {
-            "sigma_c_m": np.sqrt(np.diag(cov_c)).tolist(),
-            "sigma_ratios_from_c": np.sqrt(np.clip(np.diag(S_c @ cov_c @ S_c.T)[:5], 0,
-                                                   None)).tolist()},
+        "com_offset_consider": consider,
         "eiv_corrected": bool(eiv_correction and not noise_free),
         "x_uncorrected": x_uncorrected[:5].tolist(),
         "response_rms_rad_s2": response, "response_floor_rad_s2": floor,

@@ -39,6 +39,27 @@ def octupole_bound_for(points) -> float:
     return float(OCTUPOLE_BOUND_FRACTION * np.max(np.linalg.norm(p - p.mean(axis=0), axis=1)))
 
 
+def moment_regression(sol3) -> np.ndarray:
+    """``K = P_23 P_33^-1`` (5, n_m): the bias of the degree-2 ratios per unit of the left-out
+    moment coordinates ``u`` (m), from a degree-3 solve's ``H^-1`` (``P``)."""
+    P = sol3["Hinv"]
+    return P[:5, 5:] @ np.linalg.pinv(P[5:, 5:], hermitian=True)
+
+
+def offset_consider(S_c, cov_c):
+    """The offset's uncertainty as a consider covariance: ``(S_c Sigma_c S_c^T, summary)`` with
+    ``S_c = d x / d c`` (n_x, 3) and ``Sigma_c`` (3, 3, m^2); the summary goes in the meta."""
+    add = S_c @ cov_c @ S_c.T
+    return add, {"sigma_c_m": np.sqrt(np.diag(cov_c)).tolist(),
+                 "sigma_ratios_from_c": np.sqrt(np.clip(np.diag(add)[:5], 0, None)).tolist()}
+
+
+def octupole_bound_for_box(bounds) -> float:
+    """``octupole_bound`` (m) from a bounding box (3, 2) in B, m: ``OCTUPOLE_BOUND_FRACTION`` x
+    its largest half-extent from the reference point (when only the box is known)."""
+    return float(OCTUPOLE_BOUND_FRACTION * np.max(np.abs(np.asarray(bounds, dtype=float))))
+
+
 def octupole_bias(meta, status, sol3, x, cov2, cov, bound):
     """Can an octupole within ``bound`` (m) bias the degree-2 ratios? (issue 7 item 3.)
 
@@ -53,9 +74,7 @@ def octupole_bias(meta, status, sol3, x, cov2, cov, bound):
     tested as well (status -5 below ``DEGREE3_P``). ``sol3``: the degree-3 solve at the same
     stencil step (``x``, ``Hinv``, ``cov``, ``eiv``); ``cov2``/``cov``: the degree-2 noise-only and
     full covariances."""
-    P = sol3["Hinv"]
-    K = P[:5, 5:] @ np.linalg.pinv(P[5:, 5:], hermitian=True)
-    b_max = np.linalg.norm(K, axis=1) * bound
+    b_max = np.linalg.norm(moment_regression(sol3), axis=1) * bound
     sig = np.sqrt(np.clip(np.diag(cov)[:5], 0.0, None))
     d = x[:5] - (sol3["x"][:5] - sol3["eiv"][:5])
     Cd = sol3["cov"][:5, :5] - cov2[:5, :5]
@@ -96,9 +115,7 @@ def octupole_sensitivity(meta, sol3, cov):
     by ``BIAS_MAX_FRAC`` sigma, from the regression ``K`` of :func:`octupole_bias` (``sol3``: a
     degree-3 solve at the same stencil step, ``Hinv`` only). Below ``OCTUPOLE_SMALL_M`` the
     estimate warns that its sigma rests on the assumption of no octupole torque."""
-    P = sol3["Hinv"]
-    K = P[:5, 5:] @ np.linalg.pinv(P[5:, 5:], hermitian=True)
-    per_m = np.linalg.norm(K, axis=1)
+    per_m = np.linalg.norm(moment_regression(sol3), axis=1)
     sig = np.sqrt(np.clip(np.diag(cov)[:5], 0.0, None))
     x_m = BIAS_MAX_FRAC * sig / np.maximum(per_m, 1e-300)
     i = int(np.argmin(x_m))
