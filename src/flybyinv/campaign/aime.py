@@ -49,8 +49,8 @@ CONVENTIONS_TABLE = (
     ("Earth", "point mass, GM 3.986004418e14, R_E 6370 km", "same (scenario)"),
     ("arc", "D = 10 r_p to 10 r_p, 2-min cadence (Sec. 2.1, 3)",
      "0 to 98,880 s, 120 s (first sample past 10 r_p)"),
-    ("torque", "K_lm to l = 3, RK4 variable step", "mass moments to degree 3, RK4 5 s (truth);"
-     " 60 s (fit)"),
+    ("torque", "K_lm to l = 3, RK4 variable step", ("mass moments to degree 3, RK4 5 s (truth);"
+     " 60 s (fit)")),
     ("pole term", "theta^2 / sigma_theta^2 (Eq. log-likelihood)",
      "same (`pole_likelihood='aime'`); or sigma_theta/sqrt(2) per component (`'noise'`)"),
     ("parameters", "gamma0, K22, K20, 7 K3m; spin known (Sec. 2.3)",
@@ -148,8 +148,8 @@ def aime_reference(case="asymmetric", *, parameters="aime", n_draws=0, seed=0,
     run = case_run or aime_case(case)
     x_true = truth_vector(run, parameters, convention)
     names = PARAMETER_SETS[parameters]
-    opts = dict(parameters=parameters, convention=convention, pole_likelihood=pole_likelihood,
-                prior=prior, a_aime=A_AIME, max_step=max_step)
+    opts = {"parameters": parameters, "convention": convention, "pole_likelihood": pole_likelihood,
+                "prior": prior, "a_aime": A_AIME, "max_step": max_step}
     t0 = time.perf_counter()
     fis = fit_spin(spin_data(run), run["spin0"], x_true, fisher_only=True, **opts)
     t_formal = time.perf_counter() - t0
@@ -198,8 +198,8 @@ def format_report(rep: dict) -> str:
                    f"{rep['sigma_theta_rad']} rad, sigma_P/P {rep['sigma_p_rel']:g}, cadence "
                    f"{rep['cadence_s']:.0f} s, a_A {rep['a_aime_m']:.0f} m"), ""]
     f = rep["forward"]
-    lines += ["| forward run | period start (h) | period end (h) | period min (h) | "
-              "period max (h) | pole change (deg) |", "|---|---|---|---|---|---|",
+    lines += [("| forward run | period start (h) | period end (h) | period min (h) | "
+              "period max (h) | pole change (deg) |"), "|---|---|---|---|---|---|",
               (f"| 0 to {f['t_end_s']:.0f} s, {f['n_samples']} samples | "
                f"{f['period_start_h']:.6f} | {f['period_end_h']:.6f} | {f['period_min_h']:.6f} "
                f"| {f['period_max_h']:.6f} | {f['pole_change_deg']:.3f} |"), ""]

@@ -151,7 +151,7 @@ def sample_mcmc(log_prob, x0, cov, *, names=None, rng=None, n_walkers=None, tau_
 
     t_wall = time.perf_counter()
     gen = _rng(rng)
-    x0, cov, sig = _checked_start(x0, cov)
+    x0, cov, _sig = _checked_start(x0, cov)
     d = x0.size
     names = tuple(names) if names is not None else tuple(f"x{i}" for i in range(d))
     for nm, v, lo in (("tau_factor", tau_factor, 1), ("block", block, 10),
