@@ -48,7 +48,7 @@ def test_free_lump_radius_is_not_resolved(ctx, cov):
     data = simulated(lump_truth(ctx).raw_moments([]), cov)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ObservabilityWarning)
-        fit = fit_hypothesis(data, lumps(1), ctx, rng=0, n_starts=0, max_nfev=50)
+        fit = fit_hypothesis(data, lumps(1), ctx, rng=0, n_starts=0, scan=False, max_nfev=50)
     k = fit.names.index("lump1.radius")
     assert fit.status == -1 or fit.sigma[k] > 0.5 * LUMP["radius"]
 
@@ -77,8 +77,9 @@ def test_chi2_calibrated_over_50_draws(ctx, cov):
 
 def test_same_seed_same_numbers(ctx, cov):
     data = simulated(lump_truth(ctx).raw_moments([]), cov, rng=5)
-    a = fit_hypothesis(data, lumps(1, radius=40.0), ctx, rng=11)
-    b = fit_hypothesis(data, lumps(1, radius=40.0), ctx, rng=11)
+    # three seeded random starts (the scan is deterministic): the draws repeat with the seed
+    a = fit_hypothesis(data, lumps(1, radius=40.0), ctx, rng=11, n_starts=3, scan=False)
+    b = fit_hypothesis(data, lumps(1, radius=40.0), ctx, rng=11, n_starts=3, scan=False)
     assert np.array_equal(a.x, b.x) and a.chi2 == b.chi2
 
 
@@ -89,7 +90,7 @@ def test_significance_far_tail():
     assert p == 0.0 and 60 < z < 200
 
 
-def test_multistart_finds_the_global_optimum_past_a_known_local_minimum(tmp_path):
+def test_multistart_finds_the_global_optimum_past_a_known_local_minimum(tmp_path, cov):
     """Issue 24: a two-parameter fit can stall. On the contact-binary mesh of the end-to-end
     tests with a denser lobe at its neck (split 0, contrast 0.3; flyby-like covariance, exact
     shape), the single local fit from the default start ends in a local minimum near split 28 m
@@ -98,18 +99,12 @@ def test_multistart_finds_the_global_optimum_past_a_known_local_minimum(tmp_path
     BIC among the global optima."""
     import warnings
 
-    from conftest import SIGMA
     from test_end_to_end import peanut_mesh
 
     from flybyinv.body import load_shape
     from flybyinv.interior import ShapeContext, core_mantle, homogeneous, simulated, test_hypotheses
 
     ctx = ShapeContext(load_shape(peanut_mesh(tmp_path / "peanut.obj"), units="m"))
-    rng = np.random.default_rng(12)
-    a = rng.normal(size=(15, 15))
-    m = a @ a.T + 15 * np.eye(15)
-    corr = m / np.sqrt(np.outer(np.diag(m), np.diag(m)))
-    cov = corr * np.outer(SIGMA, SIGMA)
     data = simulated(bilobed(split=0.0, contrast=0.3).bind(ctx).raw_moments([]), cov, rng=0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
