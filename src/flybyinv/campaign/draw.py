@@ -1,7 +1,8 @@
 """One draw of a campaign: noisy observations of the shared truth, every estimator on them.
 
-:func:`execute_draw` is the task function every executor runs (module level, picklable; its
-argument and result are plain dicts, lists and floats). The draw's random streams come from
+:func:`execute_chunk` is the task function every executor runs (module level, picklable; its
+argument and result are plain dicts, lists and floats): a block of draws of one configuration
+(:mod:`flybyinv.campaign.chunking`), each run by :func:`execute_draw`. The draw's random streams come from
 ``SeedSequence(entropy, spawn_key=(scenario, configuration, draw))``: child 0 draws the noise
 (:func:`flybyinv.observe.observe`), child ``1 + k`` is the ``rng`` of estimator ``k``.
 """
@@ -134,3 +135,14 @@ def execute_draw(payload: dict, truth: dict | None = None) -> dict:
                  for k, e in enumerate(payload["estimators"])]
     return {"key": list(key), "estimates": estimates,
             "wall_s": time.perf_counter() - t_start}
+
+
+def execute_chunk(task: dict, truth: dict | None = None) -> list:
+    """Run the draws ``task['draws']`` of one configuration, one after another.
+
+    ``task`` is a payload of :func:`execute_draw` with ``draws`` (list of draw indices) in place
+    of ``draw`` (:func:`flybyinv.campaign.chunking.chunk_task`). Returns one result per draw, in
+    order, each exactly what :func:`execute_draw` returns for that draw alone (its seeds come
+    from its identity, not from its place in the chunk)."""
+    base = {k: v for k, v in task.items() if k != "draws"}
+    return [execute_draw({**base, "draw": d}, truth) for d in task["draws"]]

@@ -1,7 +1,8 @@
 """Executors for campaigns, normalised once (style.md item 15; python-adaptive's ``Runner``).
 
-:func:`get_executor` turns what the caller gives into a :class:`Runner` with ``submit(payload)``,
-``as_completed(futures)`` and ``close()``:
+:func:`get_executor` turns what the caller gives into a :class:`Runner` with ``submit(chunk)``
+(a block of draws of one configuration, :mod:`flybyinv.campaign.chunking`), ``wait_first``,
+``resubmit`` and ``close()``:
 
 * ``None``: a local :class:`~concurrent.futures.ProcessPoolExecutor` (``workers`` processes,
   default all cores; started with ``spawn`` and an initializer that sets one numba thread before
@@ -23,7 +24,8 @@ from importlib.util import find_spec
 
 from .._worker_env import init_worker
 from ..errors import CampaignError
-from .draw import execute_draw
+from .chunking import chunk_task
+from .draw import execute_chunk
 
 
 class SequentialExecutor(cf.Executor):
@@ -50,7 +52,7 @@ lost truth is scattered again."""
 
 
 class Runner:
-    """A normalised executor: ``submit(payload) -> future``, ``as_completed``, ``resubmit``,
+    """A normalised executor: ``submit(chunk) -> future``, ``wait_first``, ``resubmit``,
     ``close``."""
 
     def __init__(self, executor, *, kind: str, owned: bool, workers: int, truths=None,
@@ -58,16 +60,41 @@ class Runner:
         self.executor, self.kind, self.owned, self.workers = executor, kind, owned, workers
         self._truths = truths  # Dask: scenario index -> scattered future
         self._truth_values = truth_values or {}  # Dask: scenario index -> truth dict
-        self._payloads: dict = {}  # Dask: future key -> payload, for resubmission
+        self._payloads: dict = {}  # Dask: future key -> chunk, for resubmission
         self._tries: dict = {}
 
-    def submit(self, payload: dict):
+    def submit(self, chunk: list):
+        """A future for the chunk ``chunk`` (payloads of one scenario and configuration, see
+        :mod:`flybyinv.campaign.chunking`); its result is the list of the draws' results."""
+        task = chunk_task(chunk)
         if self._truths is not None:
-            fut = self.executor.submit(execute_draw, payload,
-                                       self._truths[payload["scenario"]], pure=False)
-            self._payloads[fut.key] = payload
+            fut = self.executor.submit(execute_chunk, task, self._truths[task["scenario"]],
+                                       pure=False)
+            self._payloads[fut.key] = chunk
             return fut
-        return self.executor.submit(execute_draw, payload)
+        return self.executor.submit(execute_chunk, task)
+
+    def wait_first(self, futures):
+        """``(done, not_done)``: wait until at least one of ``futures`` has finished."""
+        if self.kind == "dask":
+            from distributed import wait
+            res = wait(list(futures), return_when="FIRST_COMPLETED")
+            return set(res.done), set(res.not_done)
+        done, not_done = cf.wait(futures, return_when=cf.FIRST_COMPLETED)
+        return done, not_done
+
+    def forget(self, future) -> None:
+        """``future`` came back whole: nothing to resubmit."""
+        self._payloads.pop(getattr(future, "key", None), None)
+
+    def current_workers(self) -> int:
+        """Workers now (a Dask cluster may grow or shrink while a campaign runs)."""
+        if self.kind == "dask":
+            try:
+                return len(self.executor.scheduler_info().get("workers", {})) or self.workers
+            except Exception:  # noqa: BLE001 - a count for sizing only; keep the last one
+                return self.workers
+        return self.workers
 
     def resubmit(self, future, exc: BaseException):
         """A new future for a Dask draw lost with its worker, or None when ``exc`` is not such
@@ -86,27 +113,29 @@ class Runner:
         from distributed.client import FutureCancelledError
         from distributed.scheduler import KilledWorker
 
-        payload = self._payloads.pop(future.key, None)
-        if payload is None:
+        chunk = self._payloads.pop(future.key, None)
+        if chunk is None:
             return None
-        key = (payload["scenario"], payload["configuration"], payload["draw"])
+        draws = [p["draw"] for p in chunk]
+        key = (chunk[0]["scenario"], chunk[0]["configuration"], tuple(draws))
+        what = (f"draw{'s' if len(draws) > 1 else ''} (scenario {key[0]}, configuration "
+                f"{key[1]}, draw{'s' if len(draws) > 1 else ''} "
+                f"{', '.join(map(str, draws))})")
         if isinstance(exc, KilledWorker):
-            raise CampaignError(f"draw (scenario {key[0]}, configuration {key[1]}, draw "
-                                f"{key[2]}) killed every Dask worker that ran it ({exc}): out "
+            raise CampaignError(f"{what} killed every Dask worker that ran it ({exc}): out "
                                 "of memory? The finished draws are stored; rerun to continue"
                                 ) from None
         if not isinstance(exc, FutureCancelledError):
             return None
         tries = self._tries[key] = self._tries.get(key, 0) + 1
         if tries > MAX_RESUBMITS:
-            raise CampaignError(f"draw (scenario {key[0]}, configuration {key[1]}, draw "
-                                f"{key[2]}) was lost {tries} times with its Dask workers "
+            raise CampaignError(f"{what} was lost {tries} times with its Dask workers "
                                 f"({exc}); the finished draws are stored, rerun to continue"
                                 ) from None
-        s = payload["scenario"]
+        s = chunk[0]["scenario"]
         if tries > 1 or self._truths[s].status != "finished":
             self._truths[s] = self._rescatter(s)
-        return self.submit(payload)
+        return self.submit(chunk)
 
     def _rescatter(self, s: int):
         try:
@@ -116,12 +145,6 @@ class Runner:
                                 "one was lost; the finished draws are stored, rerun to "
                                 "continue") from None
         return scatter_truth(self.executor, self._truth_values[s])
-
-    def as_completed(self, futures):
-        if self.kind == "dask":
-            from distributed import as_completed
-            return as_completed(futures)
-        return cf.as_completed(futures)
 
     def cancel(self, futures) -> None:
         for f in futures:

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from .._progress import progress_bar
 from ..errors import CampaignError
+from .chunking import CHUNK_TARGET_S, ChunkPlanner, check_chunk
 from .executors import get_executor
 from .spec import Campaign, load_campaign
 from .store import expected_from_definition, open_store
@@ -18,7 +19,8 @@ from .truth import campaign_scenario, simulate_truth, write_truth_file
 @dataclass(frozen=True)
 class CampaignRun:
     """What :func:`run_campaign` did: draws in the campaign, already stored, run now, failed
-    estimator fits among them (status -99), wall time (s), executor kind and worker count."""
+    estimator fits among them (status -99), wall time (s), executor kind, worker count and the
+    draws per task."""
 
     store: str
     total: int
@@ -28,6 +30,24 @@ class CampaignRun:
     wall_s: float
     executor: str
     workers: int
+    chunks: tuple = ()
+    """Draws per task, in the order the tasks were handed out."""
+
+
+IN_FLIGHT_PER_WORKER = 2
+"""Tasks handed to the executor per worker at a time: one running, one queued (chunks are
+sized from the draws already measured, so they are made as workers free up)."""
+
+
+def _fill(runner, planner, pending: set) -> None:
+    """Hand out chunks until ``IN_FLIGHT_PER_WORKER`` per worker are in flight."""
+    limit = IN_FLIGHT_PER_WORKER * max(1, runner.current_workers())
+    planner.workers = limit // IN_FLIGHT_PER_WORKER
+    while len(pending) < limit:
+        chunk = planner.next_chunk()
+        if chunk is None:
+            return
+        pending.add(runner.submit(chunk))
 
 
 def _payloads(campaign: Campaign, windows: dict, truth_files: dict, done: set):
@@ -59,7 +79,8 @@ def expected_estimators(campaign: Campaign) -> dict:
 
 def run_campaign(campaign, store, *, executor=None, workers: int | None = None,
                  scheduler: str | None = None, force: bool = False, progress=True,
-                 max_draws: int | None = None, scheduler_timeout: float = 10.0
+                 max_draws: int | None = None, scheduler_timeout: float = 10.0,
+                 chunk: int | str | None = None, chunk_target_s: float = CHUNK_TARGET_S
                  ) -> CampaignRun:
     """Run the draws of ``campaign`` that ``store`` lacks; write each one as it finishes.
 
@@ -83,6 +104,12 @@ def run_campaign(campaign, store, *, executor=None, workers: int | None = None,
         Progress bar (rate and ETA).
     max_draws : int, optional
         Stop after this many new draws (the rest stay missing; a rerun continues).
+    chunk : int or "auto", optional
+        Draws of one configuration per executor task (default "auto": about
+        ``chunk_target_s`` seconds of work per task from the draws' measured time;
+        :mod:`flybyinv.campaign.chunking`). The store is the same for any chunking.
+    chunk_target_s : float
+        Seconds per task the automatic chunk size aims at.
 
     Returns
     -------
@@ -97,6 +124,11 @@ def run_campaign(campaign, store, *, executor=None, workers: int | None = None,
     from .crb_scan import crb_rows
 
     t_start = time.perf_counter()
+    chunk = check_chunk(chunk)
+    if not (isinstance(chunk_target_s, (int, float)) and not isinstance(chunk_target_s, bool)
+            and chunk_target_s > 0):
+        raise CampaignError(f"`chunk_target_s` must be a number > 0 (s), got "
+                            f"{chunk_target_s!r}")
     if not isinstance(campaign, Campaign):
         campaign = load_campaign(campaign)
     store_path = Path(store)
@@ -131,6 +163,8 @@ def run_campaign(campaign, store, *, executor=None, workers: int | None = None,
         if max_draws is not None:
             payloads = payloads[:max_draws]
         failed = ran = 0
+        chunks: list = []
+        payload_of = {(p["scenario"], p["configuration"], p["draw"]): p for p in payloads}
         if payloads:
             if runner is None:
                 runner = get_executor(executor, workers=workers, truths=truths,
@@ -138,33 +172,42 @@ def run_campaign(campaign, store, *, executor=None, workers: int | None = None,
             elif truths:
                 runner = get_executor(runner.executor, truths=truths)
                 runner.owned = True
-            futures = [runner.submit(p) for p in payloads]
+            planner = ChunkPlanner(payloads, runner.workers, chunk, chunk_target_s)
+            pending: set = set()
             label = progress if isinstance(progress, str) else f"campaign {campaign.name}"
             try:
                 with progress_bar(progress and label, total=len(tasks), initial=len(done),
                                   unit="draw", smoothing=0.1) as bar:
-                    done_iter = runner.as_completed(futures)
-                    for fut in done_iter:
-                        try:
-                            result = fut.result()
-                        except Exception as exc:  # a Dask draw lost with its worker: again
-                            again = runner.resubmit(fut, exc)
-                            if again is None:
-                                raise
-                            futures.append(again)
-                            done_iter.add(again)
-                            continue
-                        db.save(result, entropy=campaign.seed)
-                        failed += sum(e["status"] == -99 for e in result["estimates"])
-                        ran += 1
-                        bar.update(1)
+                    _fill(runner, planner, pending)
+                    while pending:
+                        finished, _ = runner.wait_first(pending)
+                        for fut in finished:
+                            pending.discard(fut)
+                            try:
+                                results = fut.result()
+                            except Exception as exc:  # a Dask chunk lost with its worker
+                                again = runner.resubmit(fut, exc)
+                                if again is None:
+                                    raise
+                                pending.add(again)
+                                continue
+                            runner.forget(fut)
+                            for result in results:  # one transaction per draw, as it came
+                                db.save(result, entropy=campaign.seed)
+                                planner.record(payload_of[tuple(result["key"])],
+                                               result["wall_s"])
+                                failed += sum(e["status"] == -99 for e in result["estimates"])
+                                ran += 1
+                                bar.update(1)
+                        _fill(runner, planner, pending)
             except BaseException:
-                runner.cancel(futures)
+                runner.cancel(pending)
                 raise
+            chunks = planner.sizes
         return CampaignRun(store=str(store_path), total=len(tasks), skipped=len(done), ran=ran,
                            failed_fits=failed, wall_s=time.perf_counter() - t_start,
                            executor=runner.kind if runner else "none",
-                           workers=runner.workers if runner else 0)
+                           workers=runner.workers if runner else 0, chunks=tuple(chunks))
     except CampaignError:
         raise
     except BrokenExecutor as exc:

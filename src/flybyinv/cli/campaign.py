@@ -15,7 +15,8 @@ def run(args) -> int:
         campaign = campaign.replace(draws=args.draws)
     r = run_campaign(campaign, args.store, workers=args.workers, scheduler=args.scheduler,
                      force=args.force, progress=not args.quiet,
-                     scheduler_timeout=args.scheduler_timeout)
+                     scheduler_timeout=args.scheduler_timeout,
+                     chunk=None if args.chunk in (None, "auto") else _chunk(args.chunk))
     print(f"campaign {campaign.name!r}: {r.ran} draws run, {r.skipped} already stored, "
           f"{r.total} in all ({r.executor}, {r.workers} workers, {r.wall_s:.1f} s); store "
           f"{r.store}")
@@ -23,6 +24,15 @@ def run(args) -> int:
         print(f"warning: {r.failed_fits} estimator fits raised an error (status -99; see the "
               "report's statuses.csv)")
     return 0
+
+
+def _chunk(text: str) -> int:
+    from ..errors import CampaignError
+    try:
+        return int(text)
+    except ValueError:
+        raise CampaignError(f"`--chunk` must be 'auto' or an integer >= 1, got {text!r}"
+                            ) from None
 
 
 def configure(sub) -> None:
@@ -36,6 +46,9 @@ def configure(sub) -> None:
                    help="run on a Dask cluster (started with `dask scheduler` / `dask worker`)")
     s.add_argument("--scheduler-timeout", type=float, default=10.0, metavar="S",
                    help="seconds to wait for the Dask scheduler (default 10)")
+    s.add_argument("--chunk", metavar="N|auto", help="draws of one configuration per task "
+                   "(default auto: ~5 s of work per task from the measured draw time; the "
+                   "store is the same for any chunk)")
     s.add_argument("--draws", type=int, help="draws per configuration (overrides the file; a "
                    "different number makes a different campaign definition)")
     s.add_argument("--force", action="store_true", help="discard a store that holds another "
