@@ -217,5 +217,6 @@ def _fit_fixed(*, moments3, shared=None, **kw):
                               "failed (non-uniform sampling?); pass `start=` (5,) ratios")
     fit.make_arc(x_att, x_ratio, u0)
     prob = fit.problem(n_m)
-    res = prob.solve(np.r_[x_att, x_ratio, u0], fit.max_nfev)
+    res = prob.solve(np.r_[x_att, x_ratio, u0], fit.max_nfev, method=fit.solver,
+                     orbit_columns=fit.orbit_columns())
     return fit.finish(prob, res, label, x_ratio)

@@ -38,7 +38,8 @@ from .batch_setup import normal_inverse, orbit_from, start_stride_for, thin_wind
 from .segmented import linear_start
 
 STATUS = {
-    1: "converged: batch least squares of the attitude arc (scipy least_squares, LM)",
+    1: "converged: batch least squares of the attitude arc (Gauss-Newton, or scipy "
+       "least_squares LM)",
     3: "maximum number of function evaluations reached",
     -1: "not observable: the angular velocity does not change beyond its noise over the arc "
         "(no measurable dynamical response: principal-axis spin without torque, isotropic body)",
@@ -124,6 +125,14 @@ class ArcFit:
                               "steps": (self.arc.node_t.size - 1) // 2,
                               "largest_step_s": self.arc.step, "checks": 0}
         return self.arc, self.step_info
+
+    solver = "gn"
+    """Least-squares method of :func:`~flybyinv.invert.inertia.batch._fit_fixed` (see
+    :meth:`BatchProblem.solve`)."""
+
+    def orbit_columns(self) -> bool:
+        """Whether the covariance takes the orbit as consider parameters (orbit columns)."""
+        return bool(self.consider_orbit and self.orbit[3] is not None)
 
     def problem(self, n_m):
         """The :class:`BatchProblem` at ``n_m`` moment coordinates on the built grid."""
