@@ -28,7 +28,10 @@ restart, the propagations, and how many are trusted (issue target: <= 2 s per fi
 
     FLYBYINV_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python bench/bench_batch.py [--draws 3]
         [--agree 20] [--no-long] [--campaign 100 --workers 2 [--campaign-baseline]]
-        [--goldstone 5 [--goldstone-only]]
+        [--goldstone 5 [--goldstone-only]] [--solver 20]
+
+``--solver N`` (issue 23): the fit by Gauss-Newton (the default) against the LM path it
+replaced, on N draws of the 40,000 s window in the same run (time and agreement).
 """
 
 from __future__ import annotations
@@ -162,6 +165,47 @@ def _goldstone(draws):
     return t_old, t_new
 
 
+def _solver(sim, draws):
+    """Issue 23: the continuous-arc fit by Gauss-Newton (default) against MINPACK's LM (the
+    path before), interleaved on the same draws of the 40,000 s window: seconds per fit
+    including the covariance (start, orbit and both torque degrees), propagations, and the
+    agreement in units of sigma (target: one fit <= 0.25 s, answers within 0.05 sigma)."""
+    from flybyinv.invert.inertia import batch_fit
+
+    def fit(o, seed, solver):
+        batch_fit.ArcFit.solver = solver
+        try:
+            return _fit(o, sim.body, seed, NEW)
+        finally:
+            batch_fit.ArcFit.solver = "gn"
+
+    def obs(seed):
+        return observe(sim.trajectory, sim.body, window=(0.0, 40000.0), cadence=5.0,
+                       noise=NoiseModel.paper_baseline(), rng=seed)
+
+    o = obs(1000)
+    fit(o, 1000, "lm")
+    fit(o, 1000, "gn")
+    t_lm, t_gn, dx, ds = [], [], [], []
+    for seed in range(draws):
+        o = obs(seed)
+        a, ta = fit(o, seed, "lm")
+        b, tb = fit(o, seed, "gn")
+        sa, sb = np.sqrt(np.diag(a.covariance)), np.sqrt(np.diag(b.covariance))
+        t_lm.append(ta)
+        t_gn.append(tb)
+        dx.append(np.max(np.abs(b.x - a.x) / sa))
+        ds.append(np.max(np.abs(sb / sa - 1)))
+        print(f"  draw {seed:2d}: LM {ta:.3f} s, Gauss-Newton {tb:.3f} s (degree "
+              f"{b.meta['torque_degree']}, {b.meta['propagations']} propagations in the last "
+              f"degree's fit vs {a.meta['propagations']}); |dx| {dx[-1]:.1e} sigma", flush=True)
+    lm, gn = float(np.median(t_lm)), float(np.median(t_gn))
+    print(f"  solver, 40,000 s window, {draws} draws (median s per fit incl. covariance): LM "
+          f"{lm:.3f} s, Gauss-Newton {gn:.3f} s, ratio {lm / gn:.2f}x (same run; target <= "
+          f"0.25 s); max |GN - LM| {max(dx):.1e} sigma (target < 0.05), sigma ratio - 1 "
+          f"{max(ds):.1e}")
+
+
 def _campaign(draws, workers, tag, options):
     from flybyinv.campaign.run import run_campaign
     c = paper_window_campaign(f"bench-batch-{tag}", "batch", draws, options)
@@ -184,6 +228,8 @@ def main():
     ap.add_argument("--goldstone", type=int, default=0,
                     help="timed draws on the Goldstone plan (staged vs old start)")
     ap.add_argument("--goldstone-only", action="store_true", help="skip the paper's arcs")
+    ap.add_argument("--solver", type=int, default=0,
+                    help="draws of the Gauss-Newton vs LM comparison (issue 23), then stop")
     args = ap.parse_args()
     if args.goldstone:
         _goldstone(args.goldstone)
@@ -191,6 +237,9 @@ def main():
             return
     print("simulating the rubble-pile flyby (paper-apophis-rubble-pile, 1e5 s) ...", flush=True)
     sim = simulate(load_scenario("paper-apophis-rubble-pile"))
+    if args.solver:
+        _solver(sim, args.solver)
+        return
     out = {"40k": _window(sim, (0.0, 40000.0), args.draws, args.agree)}
     if not args.no_long:
         out["1e5"] = _window(sim, (0.0, 1.0e5), args.draws, 0)

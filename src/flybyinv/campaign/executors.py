@@ -78,7 +78,13 @@ class Runner:
         """``(done, not_done)``: wait until at least one of ``futures`` has finished."""
         if self.kind == "dask":
             from distributed import wait
-            res = wait(list(futures), return_when="FIRST_COMPLETED")
+            try:
+                res = wait(list(futures), return_when="FIRST_COMPLETED")
+            except Exception:  # cancelled futures (a truth lost with its worker) raise here
+                done = {f for f in futures if f.status in ("cancelled", "lost")}
+                if not done:
+                    raise
+                return done, set(futures) - done  # their .result() goes to resubmit()
             return set(res.done), set(res.not_done)
         done, not_done = cf.wait(futures, return_when=cf.FIRST_COMPLETED)
         return done, not_done
