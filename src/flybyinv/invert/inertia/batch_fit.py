@@ -34,7 +34,7 @@ from ..common.wls import (
 )
 from ..orbit_perturbed import perturbations_from
 from .batch_problem import BatchProblem
-from .batch_setup import normal_inverse, orbit_from, start_stride_for, thin_window
+from .batch_setup import normal_inverse_gram, orbit_from, start_stride_for, thin_window
 from .segmented import linear_start
 
 STATUS = {
@@ -151,14 +151,21 @@ class ArcFit:
         arc, step_info = self.arc, self.step_info
         x = res.x
         white, _, q_fit, w_fit = prob.evaluate(x)
-        Jm = prob.jac(x)  # data rows, then the prior's (if any)
-        cov, sv, singular = normal_inverse(Jm)
         consider = None
-        if self.consider_orbit and cov_orb is not None:
-            _, Jo_full, _, _ = prob.evaluate(x, orbit=True)
-            Jo = np.vstack([Jo_full[:, :, prob.n_x:].reshape(-1, 6),
-                            np.zeros((Jm.shape[0] - Jo_full.shape[0] * 6, 6))])
-            S = -cov @ (Jm.T @ Jo)
+        with_orbit = self.consider_orbit and cov_orb is not None
+        # one product of the tall Jacobian (orbit columns included: they are the consider
+        # block J^T J_orbit) instead of its QR and copies (issue 23)
+        J_full = prob.evaluate(x, orbit=bool(with_orbit))[1]
+        Jf = J_full.reshape(-1, J_full.shape[2])
+        G_full = Jf.T @ Jf
+        P = prob.n_x
+        G = G_full[:P, :P]
+        _, J_p = prob.prior_rows(x, P)
+        if J_p.size:
+            G = G + J_p.T @ J_p
+        cov, sv, singular = normal_inverse_gram(G, lambda: prob.jac(x))
+        if with_orbit:
+            S = -cov @ G_full[:P, P:P + 6]  # the prior rows have no orbit columns
             consider = S @ cov_orb @ S.T
             cov_total = cov + consider
         else:

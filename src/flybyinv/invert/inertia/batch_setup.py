@@ -73,6 +73,29 @@ def normal_inverse(J):
     return 0.5 * (cov + cov.T), s / s[0], singular
 
 
+def normal_inverse_gram(G, J):
+    """:func:`normal_inverse` from the normal matrix ``G = J^T J`` (one matrix product instead
+    of the TSQR of the tall ``J``): the SVD of its column-scaled Cholesky factor. Squaring the
+    condition number leaves ``cond^2 x 1e-16`` relative error in the covariance (1e-8 at a
+    condition of 1e4); a normal matrix that is not numerically positive definite or whose
+    Cholesky pivots fall below 1e-5 of the largest (condition beyond ~1e5) is left to the QR of
+    ``J`` (a callable returning the tall matrix), as is the rank decision there."""
+    scale = np.sqrt(np.diag(G))
+    scale[scale == 0] = 1.0
+    try:
+        R = np.linalg.cholesky(G / np.outer(scale, scale)).T
+    except np.linalg.LinAlgError:
+        return normal_inverse(J())
+    d = np.abs(np.diag(R))
+    if not np.all(d > 1e-5 * d.max()):
+        return normal_inverse(J())
+    _, s, Vt = np.linalg.svd(R)
+    singular = bool(s[-1] <= 1e-13 * s[0])
+    inv = np.where(s > 1e-13 * s[0], 1.0 / np.where(s > 0, s, 1.0), 0.0)
+    cov = (Vt.T * inv ** 2) @ Vt / np.outer(scale, scale)
+    return 0.5 * (cov + cov.T), s / s[0], singular
+
+
 def validate_options(options, truth):
     """Options of ``invert_inertia(method="batch")``."""
     validate_common(options, truth)
