@@ -11,16 +11,16 @@ Measures, in one run and on one machine (ratios from the same run):
    local processes, chunked tasks (the default) and one draw per task (``chunk=1``, the
    baseline) (issue 23 target: <= 15 s on 2 cores);
 2. draws/s with 1 and 2 local workers on ``--scaling-draws`` draws, chunked and one draw per
-   task;
-3. the same on a ``distributed.LocalCluster`` of 1 and 2 single-threaded worker processes: the
-   Dask overhead against the pool with the same workers (issue 23 target: <= 5 % with chunked
-   tasks);
-4. the per-task overhead of each executor, ``o = w (T_1 - T_auto) / (k_1 - k_auto)`` from the
-   runs with ``k_1`` one-draw tasks and ``k_auto`` chunks, the parent's serial cost per draw
-   (storing it), and the Amdahl-form projection of draws/s on N workers:
-   ``rate(N) = 1 / (s + o_serial / c + t / N)`` with ``t`` the draw's time on one worker,
-   ``s`` the parent's per-draw cost, ``c`` the draws per task and ``o_serial`` the per-task
-   overhead taken as serial (an upper bound: a scheduler handles one task at a time).
+   task, and the same on a ``distributed.LocalCluster`` of 1 and 2 single-threaded worker
+   processes: the Dask overhead against the pool with the same workers (issue 23 target:
+   <= 5 % with chunked tasks). All executors are started and warmed first and the runs
+   interleaved ``--repeat`` times (best kept), so that they share the machine's conditions;
+3. (merged into 2)
+4. the per-task overhead ``o`` of each executor (empty tasks with a draw-sized result), the
+   parent's serial cost per draw ``s`` (storing it), and the Amdahl-form projection of draws/s
+   on N workers, ``rate(N) = 1 / (s + o / c + t / N)``, with ``t`` one draw's time and ``c``
+   the draws per task, ``o`` taken as serial (an upper bound: a Dask scheduler handles one task
+   at a time; a pool's feeder thread too).
 
 Worker start-up and the parent's fixed part (truth simulation, Cramér–Rao rows) are excluded
 from 2-4: the pools are started and warmed (one draw per worker, so every numba kernel is
@@ -41,6 +41,7 @@ for _k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_
     os.environ.setdefault(_k, "1")
 
 import argparse
+import contextlib
 import tempfile
 import time
 from pathlib import Path
@@ -112,10 +113,6 @@ def _one_draw(tmp: Path):
     return best, store_s
 
 
-def _rate(run, wall, fixed, n):
-    return (wall - fixed) / n, len(run.chunks)
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--draws", type=int, default=100)
@@ -123,6 +120,7 @@ def main():
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--skip-end-to-end", action="store_true")
     ap.add_argument("--no-dask", action="store_true")
+    ap.add_argument("--repeat", type=int, default=2, help="interleaved repeats (best kept)")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench-campaign-"))
     print(f"store folder {tmp}; {_load_avg()}")
@@ -142,77 +140,104 @@ def main():
     # the parent's fixed part (truth simulation, Cramér–Rao rows), subtracted below
     r, fixed = _timed(_campaign(n, "fixed"), tmp / "fixed.sqlite", max_draws=0)
     print(f"[2] fixed part (simulation + Cramér–Rao rows): {fixed:.1f} s")
-    per: dict = {}
-    for w in (1, 2):
-        pool = _warm_pool(w)
-        # one draw per worker first: every numba kernel a draw uses loaded in every worker
-        _timed(_campaign(2 * w, f"warm-pool{w}"), tmp / f"warm-pool{w}.sqlite", executor=pool)
+    with contextlib.ExitStack() as stack:
+        executors = _executors(stack, not args.no_dask)
+        for name, ex in executors.items():  # every numba kernel loaded in every worker
+            _timed(_campaign(2 * name[1], f"warm-{name[0]}{name[1]}"),
+                   tmp / f"warm-{name[0]}{name[1]}.sqlite", executor=ex)
+        per: dict = {}
+        # interleaved repeats, best of each: every contender sees the same machine conditions
+        for rep in range(args.repeat):
+            for name, ex in executors.items():
+                for chunk in (1, None):
+                    tag = f"{name[0]}{name[1]}-{chunk}-{rep}"
+                    r, wall = _timed(_campaign(n, tag), tmp / f"{tag}.sqlite", executor=ex,
+                                     chunk=chunk)
+                    t = (wall - fixed) / n
+                    if (*name, chunk) not in per or t < per[(*name, chunk)][0]:
+                        per[(*name, chunk)] = (t, len(r.chunks))
+            print(f"    repeat {rep + 1}/{args.repeat} done; {_load_avg()}", flush=True)
+        overhead = {name: _task_overhead(ex, name) for name, ex in executors.items()}
+    for (kind, w, chunk), (t, k) in sorted(per.items(), key=str):
+        line = (f"[2] {kind}, {w} worker(s), {k} tasks ({'chunk 1' if chunk else 'auto'}): "
+                f"{n} draws, {1 / t:.3f} draws/s ({t:.3f} s per draw, best of {args.repeat})")
+        if kind == "dask":
+            pool = per["pool", w, chunk][0]
+            line += f"; vs the {w}-process pool {100 * (t - pool) / pool:+.1f} % (target <= 5 %)"
+        print(line)
+    for kind in ("pool", "dask"):
         for chunk in (1, None):
-            r, wall = _timed(_campaign(n, f"pool{w}-{chunk}"), tmp / f"pool{w}-{chunk}.sqlite",
-                             executor=pool, chunk=chunk)
-            per["pool", w, chunk] = _rate(r, wall, fixed, n)
-            t, k = per["pool", w, chunk]
-            print(f"[2] local pool, {w} worker(s), {k} tasks ({'chunk 1' if chunk else 'auto'})"
-                  f": {n} draws, {1 / t:.3f} draws/s ({t:.3f} s per draw); {_load_avg()}",
-                  flush=True)
-        pool.shutdown()
-    for chunk in (1, None):
-        print(f"[2] scaling 2 vs 1 workers ({'chunk 1' if chunk else 'auto'}): "
-              f"{per['pool', 1, chunk][0] / per['pool', 2, chunk][0]:.2f}x")
-    if not args.no_dask:
-        _dask(args, tmp, n, fixed, per)
-    _amdahl(per, n, one, store_s)
-    print("note: timings on a shared, loaded machine vary by tens of per cent between runs")
+            if (kind, 2, chunk) in per:
+                print(f"[2] scaling 2 vs 1 workers, {kind} ({'chunk 1' if chunk else 'auto'}): "
+                      f"{per[kind, 1, chunk][0] / per[kind, 2, chunk][0]:.2f}x")
+    _amdahl(per, overhead, one, store_s)
+    print(f"note: timings on a shared, loaded machine vary by tens of per cent between runs; "
+          f"{_load_avg()}")
 
 
-def _dask(args, tmp, n, fixed, per):
+def _executors(stack, dask: bool) -> dict:
+    """Warm local pools of 1 and 2 processes and Dask LocalClusters of 1 and 2 single-threaded
+    worker processes, all started before any timing."""
+    out = {}
+    for w in (1, 2):
+        out["pool", w] = stack.enter_context(_warm_pool(w))
+    if not dask:
+        return out
     try:
         import distributed
     except ImportError:
         print("[3] Dask not installed: skipped")
-        return
+        return out
     for w in (1, 2):
-        with distributed.LocalCluster(n_workers=w, threads_per_worker=1, processes=True,
-                                      dashboard_address=None) as cluster, \
-                distributed.Client(cluster) as client:
-            client.run(_load, 0)
-            _timed(_campaign(2 * w, f"warm-dask{w}"), tmp / f"warm-dask{w}.sqlite",
-                   executor=client)
-            for chunk in (1, None):
-                r, wall = _timed(_campaign(n, f"dask{w}-{chunk}"),
-                                 tmp / f"dask{w}-{chunk}.sqlite", executor=client, chunk=chunk)
-                per["dask", w, chunk] = _rate(r, wall, fixed, n)
-                t, k = per["dask", w, chunk]
-                pool = per["pool", w, chunk][0]
-                where = ("the scheduler, nannies and client share the cores with the workers"
-                         if w == 2 else "a core left for the scheduler, nanny and client")
-                print(f"[3] Dask LocalCluster, {w} worker(s), {k} tasks "
-                      f"({'chunk 1' if chunk else 'auto'}): {1 / t:.3f} draws/s ({t:.3f} s per "
-                      f"draw); vs the {w}-process pool {100 * (t - pool) / pool:+.1f} % "
-                      f"(target <= 5 % chunked; {where}); {_load_avg()}", flush=True)
+        cluster = stack.enter_context(distributed.LocalCluster(
+            n_workers=w, threads_per_worker=1, processes=True, dashboard_address=None))
+        client = stack.enter_context(distributed.Client(cluster))
+        client.run(_load, 0)
+        out["dask", w] = client
+    return out
 
 
-def _amdahl(per, n, one, store_s):
+def _noop(i):
+    """A task that does nothing but return a draw-sized result."""
+    return [{"key": [0, 0, i], "wall_s": 0.0, "estimates": [
+        {"x": [0.0] * 5, "sigma": [0.0] * 5, "error": [0.0] * 5, "truth": [0.0] * 5,
+         "message": "m" * 60, "warnings": [], "status": 1}]}]
+
+
+def _task_overhead(ex, name, tasks=200) -> float:
+    """Seconds per task of the executor alone: ``tasks`` empty tasks with a draw-sized result,
+    through the executor's own futures (the campaign's submit/collect pattern)."""
+    import concurrent.futures as cf
+    t0 = time.perf_counter()
+    if name[0] == "dask":
+        import distributed
+        futs = [ex.submit(_noop, i, pure=False) for i in range(tasks)]
+        distributed.wait(futs)
+        [f.result() for f in futs]
+    else:
+        futs = [ex.submit(_noop, i) for i in range(tasks)]
+        [f.result() for f in cf.as_completed(futs)]
+    return (time.perf_counter() - t0) / tasks
+
+
+def _amdahl(per, overhead, one, store_s):
     """Per-task overhead of each executor and the Amdahl-form projection (module docstring)."""
-    print("[4] per-task overhead o = w (T_chunk1 - T_auto) / (k_1 - k_auto), per task:")
-    for (kind, w, chunk), (t_auto, k_auto) in sorted(per.items(), key=str):
-        if chunk is not None:
-            continue
-        t_1, k_1 = per[kind, w, 1]
-        if k_1 <= k_auto:
-            continue
-        o = w * n * (t_1 - t_auto) / (k_1 - k_auto)
-        c = n / k_auto
+    print("[4] per-task overhead o (empty tasks with a draw-sized result, 200 in flight):")
+    for (kind, w), o in overhead.items():
         print(f"    {kind} x{w}: o = {1e3 * o:.1f} ms per task ({100 * o / one:.1f} % of a "
-              f"draw); chunks of {c:.1f} draws")
-        if w != 2:
+              f"{one:.3f} s draw)")
+    print(f"    the parent stores a draw in {1e3 * store_s:.1f} ms (serial)")
+    for kind in ("pool", "dask"):
+        if (kind, 1) not in overhead:
             continue
-        t = t_auto * w  # a draw's time on one worker, in the campaign
-        for label, cc in (("one draw per task", 1.0), (f"chunks of {c:.0f}", c)):
-            rates = [1.0 / (store_s + max(o, 0.0) / cc + t / N) for N in (1, 2, 8, 32, 128)]
-            print(f"    projection, {kind}, {label}: draws/s on N = 1, 2, 8, 32, 128 workers: "
-                  + ", ".join(f"{v:.1f}" for v in rates)
-                  + f" (limit {1.0 / (store_s + max(o, 0.0) / cc):.0f} draws/s)")
+        o = overhead[kind, 1]  # taken as serial: an upper bound (the scheduler is one thread)
+        c_auto = 5.0 / one
+        for label, c in (("one draw per task", 1.0), (f"chunks of {c_auto:.0f} (5 s)", c_auto)):
+            rates = [1.0 / (store_s + o / c + one / N) for N in (1, 2, 8, 32, 128, 512)]
+            print(f"    projection, {kind}, {label}: draws/s on N = 1, 2, 8, 32, 128, 512 "
+                  "workers: " + ", ".join(f"{v:.1f}" for v in rates)
+                  + f" (limit {1.0 / (store_s + o / c):.0f} draws/s; efficiency at 128: "
+                  f"{100 * rates[4] * one / 128:.0f} %)")
 
 
 if __name__ == "__main__":

@@ -170,6 +170,10 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", co
     c, c_source, com_est = resolve_com(win, com_offset, gm)
     R, s, r_b = geometry(win, c)
     ctx = StencilSolve(win, h, order, gm, moments3, s, r_b, R, s_w, s_a, s_r)
+    if not moments3 and not noise_free:
+        # the octupole checks below need the degree-3 torque-column gradients: computed once,
+        # the degree-2 ones are their first five columns (bit for bit; issue 23)
+        ctx.fixed.torque_columns(3)
     k0, tau = auto_spacing(win, h, order, noise_free, trunc_tol, gm)
     if spacing != "auto":
         k0 = int(spacing)
