@@ -13,8 +13,9 @@ angular velocity, each residual divided by its 1-sigma::
     attitude:  Log(q_model(t_k)^-1 ⊗ q_obs(t_k)) / sigma_att       (body-frame rotation vector)
     omega:     (omega_obs(t_k) - omega_model(t_k)) / sigma_omega
 
-``scipy.optimize.least_squares`` (Levenberg–Marquardt) with the exact Jacobian from the
-variational equations, integrated alongside the attitude by the compiled RK4 kernel
+Gauss-Newton on a continuous arc (issue 23; Levenberg–Marquardt,
+``scipy.optimize.least_squares``, when it does not settle, and for the staged starts) with the
+exact Jacobian from the variational equations, integrated alongside the attitude by the compiled RK4 kernel
 :func:`flybyinv.core.invert.attitude_dense.propagate_attitude_dense`
 (:mod:`flybyinv.invert.inertia.batch_problem`). Started from the closed-form estimate
 (:mod:`flybyinv.invert.inertia.linear`), the first observed attitude and angular velocity.
