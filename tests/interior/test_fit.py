@@ -135,3 +135,17 @@ def test_fit_at_a_bound_says_which(ctx, cov):
     assert "core.contrast at its upper bound 20" in fit.message
     with pytest.raises(InteriorError, match="`n_starts`"):
         fit_hypothesis(data, rubble_pile(0), ctx, n_starts=-1)
+
+
+def test_offset_informed_starts_with_part_of_the_position_fixed(ctx, cov):
+    """A lump held on the x axis (y, z fixed) gets offset-informed starts on its free x only,
+    and the fit from them recovers the truth noise-free (it raised ValueError on the fixed
+    coordinates' names before)."""
+    data = simulated(lump_truth(ctx).raw_moments([]), cov, rng=None)
+    h = lumps(1, radius=LUMP["radius"]).with_fixed(lump1__y=0.0, lump1__z=0.0)
+    starts = h.bind(ctx).data_starts(data)
+    assert starts and all(s.shape == (2,) for s in starts)      # x and contrast free
+    assert all(abs(s[0] - LUMP["x"]) < 0.5 * LUMP["x"] for s in starts
+               if abs(s[1] - LUMP["contrast"]) < 1e-12)           # the true contrast's start
+    fit = fit_hypothesis(data, h, ctx, rng=0)
+    assert np.allclose(fit.x, [LUMP["x"], LUMP["contrast"]], rtol=1e-6)

@@ -278,7 +278,7 @@ class BoundHypothesis:
             return []
         shift = np.asarray(data.y[:3]) - self.ctx.centroid
         balls = [c for c in self.hypothesis.components
-                 if type(c) is Ball and f"{c.label}.x" in self.names]
+                 if type(c) is Ball and any(f"{c.label}.{ax}" in self.names for ax in "xyz")]
         if not balls:
             return []
         free = any(f"{c.label}.contrast" in self.names for c in balls)
@@ -290,9 +290,12 @@ class BoundHypothesis:
                 a = v[f"{c.label}.radius"]
                 d = v[f"{c.label}.contrast"] if trial is None else trial
                 f = d * 4.0 / 3.0 * math.pi * a ** 3 / self.ctx.volume
+                if f == 0.0:                      # a ball of no contrast moves nothing
+                    continue
                 p = self.ctx.centroid + shift / len(balls) * (1.0 + f) / f
-                for k, ax in enumerate("xyz"):
-                    x[self.names.index(f"{c.label}.{ax}")] = p[k]
+                for k, ax in enumerate("xyz"):    # only the free coordinates (a fixed one stays)
+                    if f"{c.label}.{ax}" in self.names:
+                        x[self.names.index(f"{c.label}.{ax}")] = p[k]
                 if f"{c.label}.contrast" in self.names:
                     x[self.names.index(f"{c.label}.contrast")] = d
             out.append(np.clip(x, self.lower, self.upper))
