@@ -212,6 +212,12 @@ def run(args) -> int:
     from ..observe import read_observations
     from ..observe.merge import merge_tracks
 
+    from .invert_measured import is_measured_input
+    if is_measured_input(args.observations, args.apriori_orbit):  # instrument files (issue 17)
+        from .invert_measured import run as run_measured
+        return run_measured(args)
+    if args.spin_start:
+        raise FlybyinvError("--spin-start applies to photometry/imaging files only")
     if args.com_method is None:
         args.com_method = default_com_method(args.method)
     inertia_options, com_options = _options(args)  # option errors before reading any data
@@ -303,7 +309,17 @@ def configure(sub) -> None:
         "absolute formal 1σ of the value, in the value's unit.")
     s.add_argument("observations", nargs="+", help="observation file(s) (.ecsv or .csv): the "
                    "track files of one run (observations_<track>.ecsv) are merged, each "
-                   "observable used where it is recorded")
+                   "observable used where it is recorded; and instrument files: ADES PSV "
+                   "(measurements.psv: radar delay/Doppler, optical astrometry), "
+                   "lightcurves.ecsv, images.ecsv (the offset then from the joint fit on "
+                   "radar/astrometry, the inertia from the batch fit on photometry/imaging)")
+    s.add_argument("--apriori-orbit", metavar="SPK",
+                   help="a-priori orbit of instrument files: an SPK kernel (e.g. "
+                   "trajectory.bsp of flybyinv simulate); default the state files' positions")
+    s.add_argument("--spin-start", metavar="JSON",
+                   help="start of the attitude fit on photometry/imaging: q0, omega0 at the "
+                   "first sample and ratios (default: the attitude samples and the --body's "
+                   "ratios)")
     s.add_argument("--body", required=True, help="truth.json from `flybyinv simulate` (bounds "
                    "and true values), or a shape (file, apophis-like, ellipsoid:A,B,C) whose "
                    "bounding box bounds the offset search")

@@ -124,7 +124,9 @@ def batch_measured(data, *, orbit, start, attitude=None, gm=None, perturbations=
     Parameters
     ----------
     data : sequence of Photometry and LandmarkImaging values
-        All of one run (epoch, GM, frame, force model).
+        All of one run (epoch, GM, frame, force model); may be empty when ``attitude`` is given
+        (the state-vector attitude samples alone, fitted along the given orbit: e.g. a radar +
+        astrometry orbit, where the state-vector batch fit has no positions to fit one).
     orbit : ComOffsetEstimate or dict
         Centre-of-mass orbit (module docstring) at a time ``t0`` at or before the first sample.
     start : dict
@@ -155,14 +157,14 @@ def batch_measured(data, *, orbit, start, attitude=None, gm=None, perturbations=
     """
     t_wall = time.perf_counter()
     data = [d for d in data]
-    if not data:
+    if not data and attitude is None:
         raise EstimationError("no measurements to fit")
     for d in data:
         if not isinstance(d, Measurements):
             raise EstimationError("`data` holds measurement values (Photometry, "
                                   "LandmarkImaging); pass state-vector attitude samples as "
                                   "`attitude=`")
-    model0 = data[0].model
+    model0 = data[0].model if data else attitude.model   # attitude samples alone: their record
     for d in data[1:]:
         for key in ("epoch", "gm", "frame"):
             if getattr(d.model, key) != getattr(model0, key):

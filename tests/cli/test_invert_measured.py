@@ -1,0 +1,97 @@
+"""``flybyinv invert`` on the files ``flybyinv simulate`` writes for a measured scenario (issue
+17, item 6): ADES PSV (radar delay/Doppler, astrometry), the attitude track and the SPK kernel
+as the a-priori orbit, on a short arc of ``apophis-2029-radar`` (its own tracking tables and
+precision; 1000 mass points, 60 s output, 11 h from the scenario's epoch: two astrometry nights
+and the first Goldstone pass after perigee)."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flybyinv.cli import main
+from flybyinv.scenarios.schema import BUILTIN_DIR
+
+END = 39600.0
+
+
+def short_radar_toml(tmp: Path) -> Path:
+    text = (BUILTIN_DIR / "apophis-2029-radar.toml").read_text()
+    for old, new in (("n_points = 20000", "n_points = 1000"),
+                     ("duration = 122400.0", f"duration = {END}"),
+                     ("output_step = 5.0", "output_step = 60.0"),
+                     ("cadence = 5.0 ", "cadence = 60.0 "),
+                     ("window = [0.0, 122400.0]", f"window = [0.0, {END}]")):
+        assert old in text, old
+        text = text.replace(old, new)
+    p = tmp / "radar-short.toml"
+    p.write_text(text)
+    return p
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("measured")
+    toml = short_radar_toml(d)
+    out = {}
+    for name, extra in (("none", ["--noise", "none"]), ("noisy", ["--seed", "3"])):
+        assert main(["simulate", str(toml), "--out", str(d / name), "--quiet", *extra]) == 0
+        out[name] = d / name
+    return out
+
+
+def invert(run, capsys, *extra):
+    capsys.readouterr()
+    rc = main(["invert", str(run / "measurements.psv"), str(run / "observations_attitude.ecsv"),
+               "--apriori-orbit", str(run / "trajectory.bsp"), "--body", str(run / "truth.json"),
+               "--window", "25200", str(END), "--com-window", "0", str(END), "--json", *extra])
+    return rc, json.loads(capsys.readouterr().out)
+
+
+def _z(fam):
+    """|x - truth| / sigma per component."""
+    return np.abs(np.array(fam["x"]) - np.array(fam["truth"])) / np.array(fam["sigma"])
+
+
+def test_radar_and_astrometry_files_give_the_offset(runs, capsys):
+    # noise-free: the offset back to <= 1e-3 of its sigma (measured ~1e-5: the file resolution,
+    # 1 ps and 1 µHz); the ratios to <= 0.5 sigma (measured <= 0.16: the fit's degree-2 torque
+    # on a 1000-point truth flown with degree-4 mass moments). The offset's sigma on this arc (~50-80 m) exceeds
+    # 5 % of the box (the default trust rule): exit 1, said so, not a silent number.
+    rc, out = invert(runs["none"], capsys)
+    assert rc == 1 and not out["com_offset"]["trusted"]
+    assert "not observable" in out["com_offset"]["reason"]
+    assert np.all(_z(out["com_offset"]) <= 1e-3)
+    assert np.all(_z(out["inertia"]) <= 0.5) and out["inertia"]["trusted"]
+    run = out["run"]
+    assert run["com_offset"]["kinds"] == ["optical_astrometry", "radar_delay", "radar_doppler"]
+    assert run["com_offset"]["apriori_orbit"].startswith("SPK ")
+    assert run["inertia"]["route"].startswith("batch_measured on attitude samples")
+    files = {Path(i["file"]).name: i for i in run["inputs"]}
+    assert set(files["measurements.psv"]["kinds"]) == {"radar_delay", "radar_doppler",
+                                                       "optical_astrometry"}
+    assert run["time_base"]["force_model"] == "earth_j2+moon+sun"
+
+
+def test_noisy_files_offset_within_sigma_and_trusted_under_a_stated_box_rule(runs, capsys):
+    # seeded noise at the stated precision (0.2 µs, 0.1 Hz, 0.05" + 0.02"/night): every offset
+    # component within 4 sigma (a 3-component test at 4 sigma fails by chance with p ~ 2e-4),
+    # trusted with the box rule set to half the box (the user's --com-option).
+    rc, out = invert(runs["noisy"], capsys, "--com-option", "std_max_frac=0.5")
+    assert rc == 0, out["com_offset"]["reason"]
+    assert out["com_offset"]["trusted"] and out["inertia"]["trusted"]
+    assert np.all(_z(out["com_offset"]) <= 4.0) and np.all(_z(out["inertia"]) <= 4.0)
+    assert out["com_offset"]["status"] == 1 and np.all(np.array(out["com_offset"]["sigma"]) > 0)
+
+
+def test_a_mix_that_cannot_determine_a_quantity_is_refused(runs, capsys):
+    run = runs["none"]
+    rc = main(["invert", str(run / "measurements.psv"), "--apriori-orbit",
+               str(run / "trajectory.bsp"), "--body", str(run / "truth.json")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "cannot determine the inertia" in err and err.count("\n") == 1
+    rc = main(["invert", str(run / "measurements.psv"), str(run / "observations_attitude.ecsv"),
+               "--body", str(run / "truth.json")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "a-priori orbit" in err
