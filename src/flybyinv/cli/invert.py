@@ -211,7 +211,6 @@ def run(args) -> int:
     from ..invert import invert
     from ..observe import read_observations
     from ..observe.merge import merge_tracks
-
     from .invert_measured import is_measured_input
     if is_measured_input(args.observations, args.apriori_orbit):  # instrument files (issue 17)
         from .invert_measured import run as run_measured
