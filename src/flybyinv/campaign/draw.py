@@ -41,7 +41,7 @@ def _sigma(est):
     return None if sig is None else np.asarray(sig, dtype=float)
 
 
-def _one_estimate(e, obs, truth, gen):
+def _one_estimate(e, obs, truth, gen, measured=None):
     from ..invert import invert_com_offset, invert_inertia
 
     name, family, method, options = e
@@ -57,7 +57,9 @@ def _one_estimate(e, obs, truth, gen):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            if family == "inertia":
+            if measured is not None:
+                est = _measured_estimate(e, measured[0], obs, measured[1], truth)
+            elif family == "inertia":
                 est = invert_inertia(obs, method=method, truth=truth["ratios"], rng=gen,
                                      **options)
             else:
@@ -84,6 +86,72 @@ def _one_estimate(e, obs, truth, gen):
             "truth": _floats(true),
             "error": _floats(np.asarray(est.x) - true),
             "sigma": _floats(_sigma(est)) or [None] * dim, "wall_s": wall}
+
+
+_MEASURED: dict = {}
+
+
+def _measurement_tracks(measured: dict):
+    """``(tracks at the configuration's instrument levels, shape)`` of a payload's
+    ``measured`` record (the scenario's ``[[tracking.measurement]]`` tables; cached per
+    process)."""
+    from dataclasses import replace
+
+    from ..errors import CampaignError
+    from ..observe.tracking_config import measurement_tracks_from_dict
+    from ..scenarios import build_shape, load_scenario
+    from .grid import INSTRUMENT_AXES
+    from .spec import apply_overrides
+
+    key = (measured["scenario"], repr(measured.get("overrides")))
+    if key not in _MEASURED:
+        sc = apply_overrides(load_scenario(measured["scenario"]), measured.get("overrides", {}))
+        if sc.tracking is None or not sc.tracking.get("measurement"):
+            raise CampaignError(f"scenario {measured['scenario']!r} has no "
+                                "[[tracking.measurement]] tracks: instrument noise levels and "
+                                "measured estimators need them")
+        _MEASURED[key] = (measurement_tracks_from_dict(sc.tracking), build_shape(sc))
+    tracks, shape = _MEASURED[key]
+    out = []
+    for t in tracks:
+        fields = {INSTRUMENT_AXES[a][1]: v for a, v in measured["instruments"].items()
+                  if INSTRUMENT_AXES[a][0] == t.kind}
+        out.append(replace(t, noise=replace(t.noise, **fields)) if fields else t)
+    return out, shape
+
+
+def _measured_estimate(e, values, obs, traj, truth):
+    """One estimator of instrument measurements (:data:`~flybyinv.invert.registry.
+    MEASURED_METHODS`): the attitude is the truth's (attitude known), the a-priori orbit and
+    the attitude start the truth's at the first datum (the fits are least squares from there:
+    what a real fit takes from an SPK kernel and a lightcurve spin solution)."""
+    from ..invert.registry import MEASURED_METHODS
+
+    _, family, method, options = e
+    spec = MEASURED_METHODS[method]
+    options = dict(options)
+    data = [v for v in values if v.kind in spec.kinds]
+    if not data:
+        raise ValueError(f"{method}: no {' / '.join(spec.kinds)} measurements in this "
+                         "scenario's tracks")
+    if family == "com_offset":
+        if options.pop("with_states", False):
+            data = [obs, *data]
+        t0 = min(float(np.min(d.t)) for d in data)
+        k = int(np.argmin(np.abs(traj.t - t0)))
+        from ..invert.orbit import kepler_states
+        r, v = kepler_states(traj.r_c[k], traj.v_c[k], np.array([t0 - traj.t[k]]),
+                             float(truth["gm"]))
+        return spec.engine(data, attitude=traj, bounds=truth["bounds"], x0=np.r_[r[0], v[0]],
+                           truth=truth["com_offset"], **options)
+    att = obs if options.pop("with_attitude", False) else None
+    t0 = min(float(np.min(d.t)) for d in data + ([att] if att is not None else []))
+    k = int(np.searchsorted(traj.t, t0 - 1e-6))
+    orbit = {"r0": traj.r_c[k], "v0": traj.v_c[k], "t0": float(traj.t[k]),
+             "c": truth["com_offset"]}
+    start = {"q0": traj.q[k], "omega0": traj.omega[k], "ratios": truth["ratios"]}
+    return spec.engine(data, orbit=orbit, start=start, attitude=att, truth=truth["ratios"],
+                       **options)
 
 
 def execute_draw(payload: dict, truth: dict | None = None) -> dict:
@@ -130,7 +198,22 @@ def execute_draw(payload: dict, truth: dict | None = None) -> dict:
     obs = observe(traj, truth["com_offset"], cadence=payload["cadence"],
                   window=tuple(payload["window"]), noise=noise,
                   rng=np.random.default_rng(seeds[0]))
-    estimates = [_one_estimate(e, obs, truth, np.random.default_rng(seeds[1 + k]))
+    values = ()
+    if payload.get("measured"):  # the instruments' own stream: SeedSequence child of the noise
+        from ..observe.measurements.base import join
+        from ..observe.measurements.simulate import observe_measurements
+        tracks, shape = _measurement_tracks(payload["measured"])
+        out = observe_measurements(traj, truth["com_offset"], tracks,
+                                   rng=np.random.default_rng(seeds[0].spawn(1)[0]),
+                                   shape=shape)
+        by_kind = {}
+        for vs in out.values():
+            for v in vs:
+                by_kind.setdefault(v.kind, []).append(v)
+        values = [join(vs) for vs in by_kind.values()]
+    from ..invert.registry import MEASURED_METHODS
+    estimates = [_one_estimate(e, obs, truth, np.random.default_rng(seeds[1 + k]),
+                               measured=(values, traj) if e[2] in MEASURED_METHODS else None)
                  for k, e in enumerate(payload["estimators"])]
     return {"key": list(key), "estimates": estimates,
             "wall_s": time.perf_counter() - t_start}

@@ -18,10 +18,43 @@ from ._fields import SOURCES, _Table
 
 GRID_SECTIONS = {
     "configuration": {"name", "noise", "cadence", "window", "window_length", "kind",
-                      "angular_velocity_law"},
+                      "angular_velocity_law", "instruments"},
     "sweep": {"name", "sources", "factors", "levels", "others", "cadence", "window",
-              "window_length"},
+              "window_length", "instruments"},
 }
+INSTRUMENT_AXES = {
+    "radar_delay_us": ("radar", "delay_us"), "radar_doppler_hz": ("radar", "doppler_hz"),
+    "astrometry_arcsec": ("astrometry", "arcsec"),
+    "astrometry_night_arcsec": ("astrometry", "night_arcsec"),
+    "photometry_mag": ("photometry", "mag"), "photometry_night_mag": ("photometry", "night_mag"),
+    "imaging_px": ("imaging", "px"),
+}
+"""Noise axes in instrument units (issue 17): ``axis -> (measurement-track kind,
+:class:`~flybyinv.observe.noise.InstrumentNoise` field)``. A configuration's ``instruments``
+table sets these levels on every ``[[tracking.measurement]]`` track of that kind (the others
+keep the scenario's stated precision); the values' sigmas are the levels (the draw's noise and
+the fits' weights, one record)."""
+
+
+def _instrument_levels(f: _Table, key: str, lists: bool) -> dict:
+    """``instruments``: ``{axis: level}`` (``lists``: ``{axis: [levels]}``), levels >= 0."""
+    v = f.table.get(key, {})
+    if not isinstance(v, dict) or not v:
+        f.fail(key, f"must be a non-empty table of levels per instrument axis "
+               f"({', '.join(INSTRUMENT_AXES)}), got {v!r}")
+    out = {}
+    for axis, level in v.items():
+        if axis not in INSTRUMENT_AXES:
+            f.fail(key, f"has unknown instrument axis {axis!r}; allowed: "
+                   f"{list(INSTRUMENT_AXES)}")
+        items = level if lists else [level]
+        if not isinstance(items, list) or not items or any(
+                isinstance(x, bool) or not isinstance(x, (int, float))
+                or not (math.isfinite(x) and x >= 0) for x in items):
+            f.fail(key, f"`{axis}` must be {'a non-empty list of numbers' if lists else 'a number'}"
+                   f" >= 0 (in {axis.rsplit('_', 1)[1]}), got {level!r}")
+        out[axis] = [float(x) for x in items] if lists else float(level)
+    return out
 
 
 @dataclass(frozen=True)
@@ -44,6 +77,8 @@ class Configuration:
     source: str = ""
     factor: float | None = None
     angular_velocity_law: str = "per-component"
+    instruments: dict | None = None
+    """Instrument-unit noise levels (:data:`INSTRUMENT_AXES`), or None: the scenario's own."""
 
     def to_dict(self) -> dict:
         out = {"name": self.name, "noise": self.noise, "kind": self.kind,
@@ -52,6 +87,8 @@ class Configuration:
                "factor": self.factor}
         if self.angular_velocity_law != "per-component":
             out["angular_velocity_law"] = self.angular_velocity_law
+        if self.instruments:
+            out["instruments"] = dict(self.instruments)
         return out
 
 
@@ -81,7 +118,8 @@ def configurations(data, source, baseline, defaults) -> list:
         if law == "from-attitude" and levels["angular_velocity"] > 0:
             f.fail("angular_velocity_law", "\"from-attitude\" derives omega from the noisy "
                    "attitude: give `noise.angular_velocity = 0` (its own level is not used)")
-        out.append(replace(conf, angular_velocity_law=law))
+        inst = _instrument_levels(f, "instruments", False) if "instruments" in f.table else None
+        out.append(replace(conf, angular_velocity_law=law, instruments=inst))
     sweeps = data.get("sweep", [])
     if not isinstance(sweeps, list):
         raise CampaignError(f"{source}: `sweep` must be an array of tables ([[sweep]])")
@@ -90,6 +128,16 @@ def configurations(data, source, baseline, defaults) -> list:
         name = f.string("name")
         if not name:
             f.fail("name", "is required")
+        if "instruments" in f.table:  # one configuration per instrument level, the state
+            inst = _instrument_levels(f, "instruments", True)  # observations at `others`
+            others = f.string("others", "none", choices=("none", "baseline"))
+            base = dict(baseline) if others == "baseline" else {k: 0.0 for k in SOURCES}
+            for axis, lv in inst.items():
+                for x in lv:
+                    conf = _conf(f, f"{name}:{axis}@{x:g}", dict(base), defaults, sweep=name,
+                                 source_=axis, factor=None)
+                    out.append(replace(conf, instruments={axis: x}))
+            continue
         sources = f.strings("sources", None, choices=SOURCES)
         if sources is None:
             f.fail("sources", f"is required (any of {list(SOURCES)})")

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from .._progress import progress_bar
 from ..errors import CampaignError
+from ..invert.registry import MEASURED_METHODS
 from .executors import get_executor
 from .spec import Campaign, load_campaign
 from .store import expected_from_definition, open_store
@@ -42,6 +43,12 @@ def _payloads(campaign: Campaign, windows: dict, truth_files: dict, done: set):
                                   for e in campaign.estimators_for(conf.name)]}
         if conf.angular_velocity_law != "per-component":
             payload["angular_velocity_law"] = conf.angular_velocity_law
+        if conf.instruments or any(e[2] in MEASURED_METHODS for e in payload["estimators"]):
+            # instrument measurements (issue 17): the scenario's [[tracking.measurement]]
+            # tracks at the configuration's instrument levels
+            payload["measured"] = {"scenario": campaign.scenarios[s],
+                                   "overrides": campaign.overrides,
+                                   "instruments": dict(conf.instruments or {})}
         yield payload
 
 

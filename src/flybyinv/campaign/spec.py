@@ -149,6 +149,21 @@ def _check_estimator(e: _Table, index: int) -> Estimator:
     method = e.string("method", None)
     if method is None:
         e.fail("method", "is required")
+    from ..invert.registry import MEASURED_METHODS
+    if method in MEASURED_METHODS:   # an estimator of instrument measurements (issue 17)
+        spec = MEASURED_METHODS[method]
+        if spec.family != family:
+            e.fail("method", f"{method!r} is a {spec.family} estimator, not {family}")
+        options = e.table.get("options", {})
+        if not isinstance(options, dict):
+            e.fail("options", f"must be a table, got {options!r}")
+        bad = sorted(set(options) - set(spec.options))
+        if bad:
+            e.fail("options", f"has unknown option {bad[0]!r} for {family} method {method!r}; "
+                   f"allowed: {', '.join(spec.options)}")
+        name = e.string("name", method)
+        return Estimator(name=name, family=family, method=method, options=dict(options),
+                         configurations=e.strings("configurations", ("*",)))
     if method not in registry:
         e.fail("method", f"must be a registered {family} estimator, one of {sorted(registry)}; "
                f"got {method!r}")

@@ -93,3 +93,44 @@ def unregister() -> None:
 
 
 register()
+
+
+@dataclass(frozen=True)
+class MeasuredMethodSpec:
+    """An estimator of instrument measurements (issue 17): ``family``, the ``engine`` (called as
+    ``engine(data, **options)`` by the campaign draw, which supplies the attitude, orbit and
+    start of :mod:`flybyinv.campaign.draw`), the ``options`` a campaign may set and the
+    measurement ``kinds`` it fits."""
+
+    family: str
+    engine: Callable
+    options: tuple
+    kinds: tuple
+
+
+def _joint_measured(*args, **kw):
+    from .offset.joint_measured import joint_measured
+    return joint_measured(*args, **kw)
+
+
+def _batch_measured(*args, **kw):
+    from .inertia.batch_measured import batch_measured
+    return batch_measured(*args, **kw)
+
+
+MEASURED_METHODS: dict[str, MeasuredMethodSpec] = {
+    "joint-measured": MeasuredMethodSpec(
+        "com_offset", _joint_measured, ("std_max_frac", "max_nfev", "with_states"),
+        ("radar_delay", "radar_doppler", "optical_astrometry")),
+    "batch-measured": MeasuredMethodSpec(
+        "inertia", _batch_measured, ("moments3", "consider_orbit", "max_nfev", "std_max",
+                                     "step_tol", "with_attitude"),
+        ("photometry", "landmark_imaging")),
+}
+"""Estimators on instrument measurements by ``method=`` name (campaign ``[[estimator]]``)."""
+
+
+def register_measured_method(name: str, family: str, engine: Callable, options: tuple,
+                             kinds: tuple) -> None:
+    """Add an estimator of measurements under ``method=name``."""
+    MEASURED_METHODS[name] = MeasuredMethodSpec(family, engine, tuple(options), tuple(kinds))
