@@ -47,8 +47,8 @@ def _table_kind(path: Path) -> str:
                 for _, line in zip(range(400), fh, strict=False):
                     if not line.startswith("#"):
                         break
-                    if "flybyinv_table:" in line:
-                        kind = line.split("flybyinv_table:", 1)[1].strip().strip("'\"")
+                    if "flybyinv_table:" in line:  # "# - {flybyinv_table: photometry}"
+                        kind = line.split("flybyinv_table:", 1)[1].strip().strip("}'\" ")
                         if kind in ATTITUDE_KINDS:
                             return kind
         except OSError as exc:
