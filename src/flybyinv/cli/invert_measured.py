@@ -351,11 +351,12 @@ def run(args) -> int:
     :func:`flybyinv.cli.invert.run`."""
     import sys
 
-    from . import invert as I
+    from . import _estimates as I
+    from ._shared import parse_options
 
-    inertia_options = _only({k: v for k, v in I.parse_options(args.option, "--option").items()},
+    inertia_options = _only({k: v for k, v in parse_options(args.option, "--option").items()},
                             _BATCH_OPTIONS, "--option", "the measured batch fit")
-    com_options = _only(I.parse_options(args.com_option, "--com-option"), _JOINT_OPTIONS,
+    com_options = _only(parse_options(args.com_option, "--com-option"), _JOINT_OPTIONS,
                         "--com-option", "joint_measured")
     if args.moments3 is not None:
         inertia_options.setdefault("moments3", args.moments3 == "on")
