@@ -8,7 +8,7 @@ Measures, on the paper's rubble pile and window (0-40,000 s at 5 s, baseline noi
    iterations and 50 particles, converging in ~400) and in closed form (``search="exact"``),
    best of ``--repeat``;
 2. ``--campaign``: the small readings campaign (10 draws) end to end on 2 local workers and its
-   report (:func:`flybyinv.campaign.fig10.run_fig10`, :func:`fig10_results`,
+   report (:func:`flybyinv.studies.fig10.run_fig10`, :func:`fig10_results`,
    :func:`~flybyinv.report.fig10_readings.write_fig10_report`): what ``flybyinv reproduce``
    adds to its Section 3.3.
 
@@ -34,11 +34,11 @@ def main() -> None:
     ap.add_argument("--campaign", action="store_true")
     args = ap.parse_args()
 
-    from flybyinv.campaign.fig10 import fig10_campaign, fig10_results, fig10_store, run_fig10
     from flybyinv.invert import invert_inertia
     from flybyinv.observe import NoiseModel, observe
     from flybyinv.report.fig10_readings import write_fig10_report
     from flybyinv.scenarios import load_scenario, simulate
+    from flybyinv.studies.fig10 import fig10_campaign, fig10_results, fig10_store, run_fig10
 
     sc = load_scenario("paper-apophis-rubble-pile").replace(
         propagation={"duration": 40000.0}, observation={"window": [0.0, 40000.0]})

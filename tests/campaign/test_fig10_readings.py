@@ -5,7 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from flybyinv.campaign.fig10 import (
+from flybyinv.campaign.spec import load_campaign
+from flybyinv.campaign.store import RATIO_PARAMS
+from flybyinv.studies.fig10 import (
     PSO_IN_SMALL,
     claim_verdicts,
     fig10_campaign,
@@ -13,8 +15,6 @@ from flybyinv.campaign.fig10 import (
     ratio_stats,
     verdict,
 )
-from flybyinv.campaign.spec import load_campaign
-from flybyinv.campaign.store import RATIO_PARAMS
 
 
 def test_small_and_full_campaigns():

@@ -12,7 +12,7 @@ writes its report there and returns the lines for the reproduction report.
 * full (``reproduce --full``): the built-in campaign as written, 100 draws.
 
 Beside it, in ``out/fig10-readings``, the Fig. 10 readings study (issue 21,
-:mod:`flybyinv.campaign.fig10`): small (10 draws; the swarm for the literal and the matching
+:mod:`flybyinv.studies.fig10`): small (10 draws; the swarm for the literal and the matching
 reading, the closed-form minimiser of the same fitness for the others) or full (50 draws).
 """
 
@@ -58,7 +58,7 @@ def run_section33(out, *, full: bool = False, draws: int | None = None, workers=
 
     The small and the full run keep separate stores; a store written by another code version
     is started afresh (``force``)."""
-    from .fig10 import run_fig10
+    from ..studies.fig10 import run_fig10
     from .run import run_campaign
 
     done = run_campaign(section33_campaign(full, draws), section33_store(out, full),

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 def run(args) -> int:
     from ..campaign.analysis import summarise
-    from ..campaign.fig10 import fig10_results, is_readings_campaign
     from ..report.campaign_report import write_campaign_report
+    from ..studies.fig10 import fig10_results, is_readings_campaign
 
     summary = summarise(args.store)
     if is_readings_campaign(summary.campaign):  # the Fig. 10 readings study (issue 21)

@@ -369,7 +369,7 @@ def _store_in(folder):
 def fig10_readings_markdown(folder, link_base) -> list:
     """The Fig. 10 readings study (issue 21) in ``folder`` reported there; Markdown lines with
     the figure linked relative to ``link_base`` ([] when the study has not run)."""
-    from ..campaign.fig10 import fig10_results
+    from ..studies.fig10 import fig10_results
     from .fig10_readings import readings_markdown, write_fig10_report
 
     store = _store_in(Path(folder))

@@ -2,7 +2,7 @@
 Fig. 10 panels.
 
 Drawing and formatting only; every number comes from
-:func:`flybyinv.campaign.fig10.fig10_results`. :func:`write_fig10_report` writes
+:func:`flybyinv.studies.fig10.fig10_results`. :func:`write_fig10_report` writes
 ``fig10-readings.md`` (the tables), ``fig10-readings.csv`` (one row per configuration, reading,
 estimator and ratio), ``fig10-readings.json`` (everything, with the per-draw errors of the two
 panels) and ``fig10-readings.png/.pdf`` (Fig. 10 for the literal and the matching reading).

@@ -33,8 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .spec import Campaign, load_campaign
-from .store import RATIO_PARAMS
+from ..campaign.spec import Campaign, load_campaign
+from ..campaign.store import RATIO_PARAMS
 
 CAMPAIGN = "paper-fig10-readings"
 SMALL_DRAWS = 10
@@ -80,7 +80,7 @@ def fig10_store(out, full: bool = False) -> Path:
 def run_fig10(out, *, full: bool = False, draws: int | None = None, workers=None,
               progress=True):
     """Run (or resume) the readings campaign into ``out``; return the CampaignRun."""
-    from .run import run_campaign
+    from ..campaign.run import run_campaign
 
     return run_campaign(fig10_campaign(full, draws), fig10_store(out, full), workers=workers,
                         force=True, progress="Fig. 10 readings" if progress else False)
@@ -158,7 +158,7 @@ def claim_verdicts(stats: dict) -> dict:
 def _errors(store) -> tuple[dict, dict]:
     """Errors of every draw with a finite estimate: ``{(conf index, estimator): (n, 5)}`` and
     the untrusted counts (status <= 0) of each."""
-    from .store import open_store
+    from ..campaign.store import open_store
 
     db = open_store(store, readonly=True)
     try:
@@ -194,10 +194,10 @@ def _noise_of(conf: dict, baseline_kind: str):
 
 def _predictions(store, camp: dict, needed: list) -> dict:
     """EIV predictions ``{(conf name, reading): EivPrediction}`` on the store's truth."""
+    from ..campaign.run import truth_file_of
+    from ..campaign.truth import load_truth_file, truth_trajectory
     from ..invert.inertia.euler_eiv import predicted_eiv_bias
     from ..observe import observe
-    from .run import truth_file_of
-    from .truth import load_truth_file, truth_trajectory
 
     truth = load_truth_file(truth_file_of(store, 0))
     confs = {c["name"]: c for c in camp["configurations"]}
@@ -219,8 +219,8 @@ def _predictions(store, camp: dict, needed: list) -> dict:
 def fig10_results(store) -> dict:
     """The study's numbers from a readings store (module docstring); plain values (JSON-ready
     but for the ``samples`` arrays of the two Fig. 10 panels)."""
+    from ..campaign.analysis import summarise
     from ..invert.inertia.euler_eiv import VALID_SHARE
-    from .analysis import summarise
 
     summary = summarise(store)
     camp = summary.campaign
@@ -247,8 +247,8 @@ def fig10_results(store) -> dict:
         for kind, e in g.items():
             E = errors[(ci, e["name"])]
             if truth is None:
-                from .run import truth_file_of
-                from .truth import load_truth_file
+                from ..campaign.run import truth_file_of
+                from ..campaign.truth import load_truth_file
                 truth = np.asarray(load_truth_file(truth_file_of(store, 0))["ratios"],
                                    dtype=float)
             est[kind] = {"estimator": e["name"], "n_untrusted": untrusted[(ci, e["name"])],
