@@ -70,8 +70,8 @@ def test_report_tables_are_byte_identical_between_runs(reference_store, tiny, tm
 def test_section33_small_campaign_and_its_report_section(reference_store, tmp_path):
     import shutil
 
-    from flybyinv.campaign.section33 import section33_campaign
     from flybyinv.report.campaign_report import section33_markdown
+    from flybyinv.studies.section33 import section33_campaign
 
     small, full = section33_campaign(), section33_campaign(full=True)
     assert (small.draws, full.draws) == (10, 100)

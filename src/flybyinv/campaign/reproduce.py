@@ -249,6 +249,6 @@ def reproduce(out_dir: str | Path, settings: ReproduceSettings | None = None, *,
                   f"max |offset error| {np.max(np.abs(c.errors)):.2e} m  "
                   f"({sum(res.timings.values()):.1f} s)", flush=True)
     if set(settings.cases) == {n for n, _ in PAPER_CASES}:  # whole Sec. 3: add 3.3 (issue 9)
-        from .section33 import run_section33
+        from ..studies.section33 import run_section33
         run_section33(out / "section-3.3", full=settings.max_iter >= 2000, progress=progress)
     return results

@@ -21,7 +21,7 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
-from .spec import Campaign, load_campaign
+from ..campaign.spec import Campaign, load_campaign
 
 SMALL_DRAWS = 10
 
@@ -58,8 +58,8 @@ def run_section33(out, *, full: bool = False, draws: int | None = None, workers=
 
     The small and the full run keep separate stores; a store written by another code version
     is started afresh (``force``)."""
+    from ..campaign.run import run_campaign
     from ..studies.fig10 import run_fig10
-    from .run import run_campaign
 
     done = run_campaign(section33_campaign(full, draws), section33_store(out, full),
                         workers=workers, force=True,
