@@ -168,7 +168,7 @@ def test_interrupted_run_resumes_and_matches_an_uninterrupted_one(tmp_path, monk
 def test_corrupt_or_foreign_stored_case_is_refused(run, tmp_path):
     import shutil
 
-    from flybyinv.campaign.case_store import CaseStoreError, load_case
+    from flybyinv.studies.case_store import CaseStoreError, load_case
 
     out = run[0]
     js = next((out / "cases").glob("*.json"))

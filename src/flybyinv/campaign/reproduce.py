@@ -14,7 +14,7 @@ the centre-of-mass offset (Kepler fit + PSO, Sec. 2.4.2) on
   (:func:`torque_model_errors`), separate the first two.
 
 Each finished case is stored at once (``cases/<name>-<digest>.json`` + ``.npz``, no pickle: see
-:mod:`flybyinv.campaign.case_store`), so an interrupted run resumes where it stopped.
+:mod:`flybyinv.studies.case_store`), so an interrupted run resumes where it stopped.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from ..body.mass_model import ratio_errors
 from ..dynamics import time_of_perigee
 from ..invert import invert_com_offset, invert_inertia
 from ..scenarios import load_scenario, simulate
-from .case_store import CaseStoreError, load_case, save_case
+from ..studies.case_store import CaseStoreError, load_case, save_case
 
 PAPER_CASES = (
     ("paper-ellipsoid-uniform", "Ellipsoid, uniform"),
