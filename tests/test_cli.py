@@ -123,7 +123,7 @@ def test_invert_rejects_nan_observations(tmp_path, capsys):
 def test_reproduce_on_the_convex_lightcurve_model(tmp_path, capsys, monkeypatch, shared_data):
     # Issue 3: `reproduce --shape FILE` runs the Apophis cases on a real shape model. The convex
     # model is in normalised units: scale it to a 450 m long axis. One case keeps the test short.
-    from flybyinv.campaign import ReproduceSettings
+    from flybyinv.studies import ReproduceSettings
 
     original = ReproduceSettings.quick
 

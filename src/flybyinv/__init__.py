@@ -19,7 +19,7 @@ _VERBS = {
     "propagate": "flybyinv.dynamics", "observe": "flybyinv.observe",
     "read_observations": "flybyinv.observe", "invert": "flybyinv.invert",
     "load_scenario": "flybyinv.scenarios", "simulate": "flybyinv.scenarios",
-    "reproduce": "flybyinv.campaign", "write_reproduction_report": "flybyinv.report",
+    "reproduce": "flybyinv.studies", "write_reproduction_report": "flybyinv.report",
 }
 __all__ = [
     "GM_EARTH",

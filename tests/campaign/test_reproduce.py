@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from flybyinv.campaign import ReproduceSettings, reproduce
 from flybyinv.report import parse_table3_markdown, table3_rows, write_reproduction_report
+from flybyinv.studies import ReproduceSettings, reproduce
 
 
 @pytest.fixture(scope="module")
@@ -133,7 +133,7 @@ def test_interrupted_run_resumes_and_matches_an_uninterrupted_one(tmp_path, monk
     # the second computed, and every estimate is bitwise identical.
     import importlib
 
-    rep = importlib.import_module("flybyinv.campaign.reproduce")  # the module, not the function
+    rep = importlib.import_module("flybyinv.studies.reproduce")  # the module, not the function
 
     settings = ReproduceSettings.quick(cases=("paper-ellipsoid-uniform", "paper-ellipsoid-radial"),
                                        n_points=1500, max_iter=40, window_length=20_000.0)

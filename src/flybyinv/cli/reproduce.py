@@ -28,8 +28,8 @@ def _check_shape(args):
 
 
 def run(args) -> int:
-    from ..campaign import ReproduceSettings, reproduce
     from ..report import write_reproduction_report
+    from ..studies import ReproduceSettings, reproduce
 
     out = Path(args.out)
     if out.exists() and not out.is_dir():

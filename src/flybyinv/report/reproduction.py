@@ -158,7 +158,7 @@ def _floor_reading(results, worse, models) -> str:
 
 
 def write_reproduction_report(results, settings, out_dir) -> dict:
-    """Write the report of :func:`flybyinv.campaign.reproduce` results; return the paths."""
+    """Write the report of :func:`flybyinv.studies.reproduce` results; return the paths."""
     out = Path(out_dir)
     figures, fig_names = _figures(results, out / "figures")
     homog = next((r for r in results if r.name == "paper-apophis-homogeneous"), None)
