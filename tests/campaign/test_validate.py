@@ -4,7 +4,7 @@ Two assertions per figure: (1) the README quotes the measured value within a fac
 (|log10(readme / measured)| < 1: the figures are rounded to two digits and vary with the machine's
 floating-point rounding and, for the inversion, the PSO stream by well under 10x; a figure mutated
 by 10x fails); (2) the measured value is below the physics bound that
-:mod:`flybyinv.campaign.validate` states with its reason (a degree-3 gravity model, a broken
+:mod:`flybyinv.studies.validate` states with its reason (a degree-3 gravity model, a broken
 invariant or a slipped Kepler solver would fail it).
 """
 
@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from flybyinv.campaign.validate import validate, validation_markdown
 from flybyinv.cli import main
+from flybyinv.studies.validate import validate, validation_markdown
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 NUMBER = re.compile(r"(?<![\w.])(\d+(?:\.\d+)?e[-+]?\d+|0)(?![\w.])")

@@ -7,7 +7,7 @@ import sys
 
 
 def run(args) -> int:
-    from ..campaign.validate import validate, validation_markdown
+    from ..studies.validate import validate, validation_markdown
 
     rows = validate(args.rows or None, large=args.large, progress=not args.json)
     if args.json:
@@ -26,7 +26,7 @@ def run(args) -> int:
 
 
 def configure(sub) -> None:
-    from ..campaign.validate import CHECKS
+    from ..studies.validate import CHECKS
 
     s = sub.add_parser("validate", help="measure the README's validation table (about a "
                        "minute); exit 1 if a row exceeds its physics bound")
