@@ -9,7 +9,7 @@ spin states before and 32-40 h after perigee, mode by mode. Prints the fractions
 or go to LAM (binomial sigma), the period ratios of the draws that stayed SAM, the LAM periods
 of those that changed, and the pole shift (medians with their sampling sigma).
 
-The logic lives in :mod:`flybyinv.campaign.spin_change` (also run by ``flybyinv study``)::
+The logic lives in :mod:`flybyinv.studies.spin_change` (also run by ``flybyinv study``)::
 
     python bench/study_spin_change.py --draws 1000 --seed 2029
 """
@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from flybyinv.campaign.spin_change import START_OFFSET, spin_change_sweep
+from flybyinv.studies.spin_change import START_OFFSET, spin_change_sweep
 
 
 def _line(s: dict, unit: str = "") -> str:

@@ -9,16 +9,16 @@ import re
 import numpy as np
 import pytest
 
-from flybyinv.campaign.spin_change import (
+from flybyinv.campaign.study2029 import run_study, spin_change_sweep, tracked_scenario
+from flybyinv.cli import main
+from flybyinv.errors import ScenarioError
+from flybyinv.studies.spin_change import (
     _record,
     encounter_start,
     mode_by_mode,
     start_time_check,
     summary,
 )
-from flybyinv.campaign.study2029 import run_study, spin_change_sweep, tracked_scenario
-from flybyinv.cli import main
-from flybyinv.errors import ScenarioError
 
 
 @pytest.fixture(scope="module")

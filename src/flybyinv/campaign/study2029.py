@@ -1,9 +1,9 @@
 """The 2029 Apophis study from one call (issue 8 item 7): spin change, inversion accuracy, orbit.
 
-:func:`~flybyinv.campaign.spin_change.spin_study` — how the encounter changes the tumbling spin
+:func:`~flybyinv.studies.spin_change.spin_study` — how the encounter changes the tumbling spin
 over what is not known of it (phases uniform in time, the published uncertainties), with Earth
 J2, Moon and Sun, from a start 32 h before perigee, compared mode by mode, and checked against a
-start a day earlier (:mod:`flybyinv.campaign.spin_change`, issue 16 item 5).
+start a day earlier (:mod:`flybyinv.studies.spin_change`, issue 16 item 5).
 
 :func:`inversion_study` — on the tracked scenario (Goldstone passes, baseline noise) the joint
 centre-of-mass fit and the batch attitude fit with the matched force model and with each term
@@ -31,7 +31,7 @@ from ..invert import invert_com_offset, invert_inertia
 from ..invert.common import moments3 as M3
 from ..invert.shape_error import ShapeModelPrior, consider_analysis
 from ..scenarios import load_scenario, parse_scenario, simulate
-from .spin_change import SPIN_SETS, spin_change_sweep, spin_study
+from ..studies.spin_change import SPIN_SETS, spin_change_sweep, spin_study
 
 __all__ = ["SPIN_SETS", "calibration", "inversion_study", "run_study", "spin_change_sweep",
            "spin_study", "tracked_scenario"]
@@ -255,7 +255,7 @@ def run_study(scenario: str = "apophis-2029", out_dir=None, *, draws: int = DEFA
     """The whole study; writes ``study.json`` to ``out_dir`` (the Markdown report and figures:
     :func:`flybyinv.report.study2029.write_report`, as ``flybyinv study`` does).
 
-    ``draws``: spin states per set and sweep (:func:`~flybyinv.campaign.spin_change.
+    ``draws``: spin states per set and sweep (:func:`~flybyinv.studies.spin_change.
     spin_study`). ``quick``: 6 coarse spin draws, a small coarse truth and no batch fits
     (seconds; for tests). ``calibrate``: that many re-observations to check the formal sigmas
     (:func:`calibration`).
