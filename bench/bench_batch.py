@@ -121,8 +121,8 @@ OLD_START = {"starts": "closed-form"}
 
 def _goldstone(draws):
     """Seconds per fit, staged default vs the old single start, on the Goldstone plan."""
-    from flybyinv.campaign.study2029 import _combined
     from flybyinv.scenarios.simulate import observe_tracking
+    from flybyinv.studies.study2029 import _combined
     print("\nsimulating apophis-2029-goldstone (once; 60 s output, the tracking samples are "
           "those of the 5 s output bit for bit) ...", flush=True)
     sim = simulate(load_scenario("apophis-2029-goldstone").replace(

@@ -42,10 +42,10 @@ import numpy as np
 from scipy import stats
 
 from flybyinv.body.mass_model import RATIO_NAMES
-from flybyinv.campaign.study2029 import _combined
 from flybyinv.invert import invert_inertia
 from flybyinv.scenarios import load_scenario, simulate
 from flybyinv.scenarios.simulate import observe_tracking
+from flybyinv.studies.study2029 import _combined
 
 ALPHA = 1e-3
 

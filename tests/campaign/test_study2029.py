@@ -9,7 +9,6 @@ import re
 import numpy as np
 import pytest
 
-from flybyinv.campaign.study2029 import run_study, spin_change_sweep, tracked_scenario
 from flybyinv.cli import main
 from flybyinv.errors import ScenarioError
 from flybyinv.studies.spin_change import (
@@ -19,6 +18,7 @@ from flybyinv.studies.spin_change import (
     start_time_check,
     summary,
 )
+from flybyinv.studies.study2029 import run_study, spin_change_sweep, tracked_scenario
 
 
 @pytest.fixture(scope="module")

@@ -19,10 +19,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from flybyinv.campaign.study2029 import _combined
 from flybyinv.invert import invert_inertia
 from flybyinv.scenarios import load_scenario, simulate
 from flybyinv.scenarios.simulate import observe_tracking
+from flybyinv.studies.study2029 import _combined
 
 N_DRAWS = 10
 ALPHA = 1e-3

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 
 def run(args) -> int:
-    from ..campaign.study2029 import run_study
     from ..report.study2029 import spin_runs, write_report
+    from ..studies.study2029 import run_study
 
     r = run_study(args.scenario, args.out, draws=args.draws, seed=args.seed, quick=args.quick,
                   batch=not args.no_batch, calibrate=args.calibrate, progress=not args.quiet)

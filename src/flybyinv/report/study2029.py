@@ -1,4 +1,4 @@
-"""Report of the 2029 study (:func:`flybyinv.campaign.study2029.run_study`): figures (PNG + PDF)
+"""Report of the 2029 study (:func:`flybyinv.studies.study2029.run_study`): figures (PNG + PDF)
 and a Markdown page whose every number is read from the study's results dict (``study.json``)."""
 
 from __future__ import annotations
