@@ -11,17 +11,17 @@ import math
 import numpy as np
 import pytest
 
-from flybyinv.campaign.plan2029 import (
+from flybyinv.cli import main
+from flybyinv.observe.measurements.ecsv import read_imaging, read_lightcurve
+from flybyinv.scenarios import load_scenario, simulate
+from flybyinv.scenarios.simulate import build_shape
+from flybyinv.studies.plan2029 import (
     _combined,
     _sigmas,
     information_by_instrument,
     markdown,
     plan_study,
 )
-from flybyinv.cli import main
-from flybyinv.observe.measurements.ecsv import read_imaging, read_lightcurve
-from flybyinv.scenarios import load_scenario, simulate
-from flybyinv.scenarios.simulate import build_shape
 
 
 @pytest.fixture(scope="module")

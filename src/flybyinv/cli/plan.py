@@ -8,8 +8,8 @@ def run(args) -> int:
     from pathlib import Path
 
     from .._values import json_default, write_text_atomic
-    from ..campaign.plan2029 import markdown, plan_study
     from ..scenarios import load_scenario, simulate
+    from ..studies.plan2029 import markdown, plan_study
 
     step = float(args.output_step)
     scenario = load_scenario(args.scenario).replace(
@@ -24,7 +24,7 @@ def run(args) -> int:
     write_text_atomic(out / "plan.md", f"# {scenario.name}: what each instrument gives\n\n"
                       "Cramér–Rao bound of the joint estimate (attitude, ratios, degree-3 "
                       "moments, orbit, offset) on the scenario's noise-free measurements at "
-                      "their stated sigmas (flybyinv.campaign.plan2029).\n\n" + text)
+                      "their stated sigmas (flybyinv.studies.plan2029).\n\n" + text)
     print(text, end="")
     print(f"wrote {out}/plan.json, plan.md ({result['wall_time_s']:.0f} s)")
     return 0
