@@ -20,8 +20,8 @@ import time
 
 from _common import best_time
 
-from flybyinv.campaign.aime import aime_case, spin_data, truth_vector
 from flybyinv.invert.inertia.spin_sets import SpinModel, fit_spin
+from flybyinv.studies.aime import aime_case, spin_data, truth_vector
 
 AIME_SECONDS_PER_EVALUATION = 0.3
 """AIME's cost per likelihood evaluation (s), from its published totals (module docstring)."""

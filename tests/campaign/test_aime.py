@@ -17,11 +17,11 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
-from flybyinv.campaign.aime import aime_case, aime_reference, spin_data, truth_vector
 from flybyinv.errors import EstimationError
 from flybyinv.invert.common.aime import aime_gamma
 from flybyinv.scenarios import load_scenario
 from flybyinv.scenarios.simulate import initial_state
+from flybyinv.studies.aime import aime_case, aime_reference, spin_data, truth_vector
 
 GM = 3.986004418e14
 R_E_AIME = 6370e3

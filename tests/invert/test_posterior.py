@@ -9,10 +9,10 @@ other; the sampling uncertainty of a std from n_eff >= 500 samples is <= 3 % (1/
 import numpy as np
 import pytest
 
-from flybyinv.campaign.aime import aime_case, spin_data, truth_vector
 from flybyinv.errors import EstimationError
 from flybyinv.invert.common.posterior import sample_mcmc, sample_nested
 from flybyinv.invert.inertia.spin_sets import fit_spin
+from flybyinv.studies.aime import aime_case, spin_data, truth_vector
 
 
 @pytest.fixture(scope="module")

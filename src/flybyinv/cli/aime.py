@@ -14,7 +14,7 @@ from pathlib import Path
 
 
 def run(args) -> int:
-    from ..campaign.aime import aime_reference, format_report
+    from ..studies.aime import aime_reference, format_report
 
     pole = None if args.pole_prior_deg is None else math.radians(args.pole_prior_deg)
     rep = aime_reference(args.case, parameters=args.parameters, n_draws=args.draws,
