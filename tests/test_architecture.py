@@ -8,7 +8,7 @@ import flybyinv
 
 PKG = Path(flybyinv.__file__).parent
 ORDER = ["core", "body", "dynamics", "observe", "invert", "interior", "scenarios", "campaign",
-         "report", "cli"]
+         "studies", "report", "cli"]
 """Pipeline order: a stage may import only stages before it (and the shared top-level modules)."""
 SHARED = {"errors", "_values", "_progress", "__init__", "_worker_env", "_toml_fields"}
 CORE_ALLOWED = {"numpy", "numba", "math"} | set(sys.stdlib_module_names)
@@ -66,6 +66,27 @@ def test_core_imports_only_numpy_numba_math_and_stdlib():
                     bad.append(f"{path.relative_to(PKG)} imports flybyinv.{target}")
             elif module.split(".")[0] not in CORE_ALLOWED:
                 bad.append(f"{path.relative_to(PKG)} imports {module}")
+    assert not bad, "\n".join(bad)
+
+
+def _imported_stages(stage: str):
+    for path in (PKG / stage).rglob("*.py"):
+        for module, level in _imports(path):
+            yield path.relative_to(PKG), _target_stage(path, module, level)
+
+
+def test_studies_do_not_reach_into_core():
+    """Issue 19 item 3: a study is built on the public functions of the stages (dynamics/,
+    invert/, campaign/ ...), never on the numba kernels of core/."""
+    bad = [f"{rel} imports core" for rel, target in _imported_stages("studies")
+           if target == "core"]
+    assert not bad, "\n".join(bad)
+
+
+def test_campaign_machinery_does_not_import_studies():
+    """Issue 19 item 3: campaign/ is the machinery; the one-off studies sit on top of it."""
+    bad = [f"{rel} imports studies" for rel, target in _imported_stages("campaign")
+           if target == "studies"]
     assert not bad, "\n".join(bad)
 
 
@@ -262,6 +283,7 @@ def test_one_record_of_how_observations_were_made():
         for node in ast.walk(tree):
             if isinstance(node, ast.Compare) and any(
                     isinstance(c, ast.Constant) and c.value in ("paper-baseline", "baseline")
-                    for c in [node.left, *node.comparators]) and "campaign" not in rel.parts:
+                    for c in [node.left, *node.comparators]) and not {"campaign", "studies"} & set(
+                        rel.parts):  # there "baseline" names a campaign configuration
                 offenders.append(f"{rel}:{node.lineno} compares a noise name by hand")
     assert not offenders, offenders

@@ -7,9 +7,18 @@ from .attitude import (
     attitude_from_matrix,
     attitude_to_euler,
     attitude_to_rotation,
+    rotation_matrices,
     spin_vector,
 )
-from .elements import FRAMES, distance_at_time, hyperbola_state, orbit_elements, time_from_perigee
+from .elements import (
+    FRAMES,
+    distance_at_time,
+    hyperbola_state,
+    orbit_elements,
+    time_from_perigee,
+    two_body_states,
+)
+from .forces import gravity_force_torque
 from .initial import InitialState, flyby_initial_orbit, time_of_perigee
 from .models import (
                      DOP853,
@@ -44,14 +53,17 @@ __all__ = [
                      "flyby_initial_orbit",
                      "force_model_departures",
                      "format_departures",
+                     "gravity_force_torque",
                      "gravity_from_name",
                      "hyperbola_state",
                      "integrator_from_name",
                      "orbit_elements",
                      "perigee",
                      "propagate",
+                     "rotation_matrices",
                      "shift_start",
                      "spin_vector",
                      "time_from_perigee",
                      "time_of_perigee",
+                     "two_body_states",
 ]

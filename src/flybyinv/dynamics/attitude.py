@@ -113,3 +113,17 @@ def spin_vector(period: float, axis=(0.0, 0.0, 1.0)) -> np.ndarray:
     if u.shape != (3,) or not np.all(np.isfinite(u)) or not np.linalg.norm(u) > 0:
         raise ValueError(f"`axis` must be a finite non-zero 3-vector, got {axis!r}")
     return 2.0 * np.pi / P * u / np.linalg.norm(u)
+
+
+def rotation_matrices(q) -> np.ndarray:
+    """B->N rotation matrices ``R(q)`` of scalar-first quaternions: shape (n, 4) -> (n, 3, 3),
+    or (4,) -> (3, 3); ``v_N = R v_B``. The compiled kernel the dynamics uses (no normalisation:
+    pass unit quaternions, as every :class:`~flybyinv.dynamics.Trajectory` holds)."""
+    from ..core.rotation import quats_to_matrices
+
+    arr = np.asarray(q, dtype=np.float64)
+    if arr.shape[-1:] != (4,) or arr.ndim not in (1, 2) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"`q` must be finite quaternions of shape (4,) or (n, 4), got shape "
+                         f"{arr.shape}")
+    R = quats_to_matrices(np.ascontiguousarray(arr.reshape(-1, 4)))
+    return R[0] if arr.ndim == 1 else R

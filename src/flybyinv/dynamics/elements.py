@@ -172,3 +172,18 @@ def orbit_elements(r_c, v_c, gm: float = GM_EARTH) -> dict:
     if not e > 1.0:
         raise ValueError(f"state is not on a hyperbola (e = {e:.6g})")
     return {"q": a * (1.0 - e), "e": e, "time_to_perigee": time_of_perigee(r_c, v_c, gm)}
+
+
+def two_body_states(r0, v0, dt, gm: float = GM_EARTH) -> tuple[np.ndarray, np.ndarray]:
+    """Analytic two-body (Kepler) positions (m) and velocities (m/s), each (n, 3), at the time
+    offsets ``dt`` (n,) s from the state ``(r0, v0)`` (any conic: universal variables)."""
+    from ..core.kepler import kepler_propagate
+
+    r0, v0 = np.asarray(r0, dtype=np.float64), np.asarray(v0, dtype=np.float64)
+    dt = np.atleast_1d(np.asarray(dt, dtype=np.float64))
+    if r0.shape != (3,) or v0.shape != (3,) or dt.ndim != 1:
+        raise ValueError(f"`r0`, `v0` must be 3-vectors and `dt` one-dimensional, got shapes "
+                         f"{r0.shape}, {v0.shape}, {dt.shape}")
+    if not (np.all(np.isfinite(r0)) and np.all(np.isfinite(v0)) and np.all(np.isfinite(dt))):
+        raise ValueError("`r0`, `v0` and `dt` must be finite")
+    return kepler_propagate(r0, v0, np.ascontiguousarray(dt), float(gm))

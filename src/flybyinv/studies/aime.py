@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 from .._progress import progress_bar
-from ..core.rotation import quats_to_matrices
+from ..dynamics.attitude import rotation_matrices as quats_to_matrices  # public, not core/
 from ..dynamics.models import RK4, gravity_from_name
 from ..dynamics.propagate import propagate
 from ..errors import EstimationError

@@ -138,28 +138,22 @@ def torque_model_errors(sim, window, n_states: int = 201) -> dict:
     reference point ``r_o = r_c - R c``; the other rows move it to the true centre of mass and
     add the third-degree term, so the floor each model error sets can be read off directly."""
     from .. import GM_EARTH
-    from ..core.dynamics.eom import force_torque
-    from ..core.rotation import quat_to_matrix
-    from ..dynamics import MassMomentGravity
-    from ..dynamics.propagate import model_arrays
+    from ..dynamics import MassMomentGravity, gravity_force_torque, rotation_matrices
 
     traj, body = sim.trajectory, sim.body
     t = np.asarray(traj.t)
     idx = np.unique(np.searchsorted(t, np.linspace(window[0], window[1], n_states))
                     .clip(0, t.size - 1))
     gm = float(traj.meta.get("gm", GM_EARTH))
-    arrays = {k: model_arrays(body, MassMomentGravity(k), "coupled", gm) for k in (2, 3, 4)}
-    c = np.asarray(body.com_offset)
-    worst = dict.fromkeys(TORQUE_MODELS, 0.0)
-    tau_max = 0.0
-    for i in idx:
-        r_c, q = np.asarray(traj.r_c[i]), np.asarray(traj.q[i])
-        tau = force_torque(r_c, q, *arrays[4])[1]
-        tau_max = max(tau_max, float(np.linalg.norm(tau)))
-        r_o = r_c - quat_to_matrix(q) @ c
-        for name, (degree, where) in TORQUE_MODELS.items():
-            tm = force_torque(r_o if where == "reference" else r_c, q, *arrays[degree])[1]
-            worst[name] = max(worst[name], float(np.linalg.norm(tm - tau)))
+    r_c, q = np.asarray(traj.r_c)[idx], np.asarray(traj.q)[idx]
+    r_o = r_c - rotation_matrices(q) @ np.asarray(body.com_offset)
+    tau = gravity_force_torque(body, r_c, q, gravity=MassMomentGravity(4), gm=gm)[1]
+    tau_max = float(np.linalg.norm(tau, axis=1).max())
+    worst = {}
+    for name, (degree, where) in TORQUE_MODELS.items():
+        tm = gravity_force_torque(body, r_o if where == "reference" else r_c, q,
+                                  gravity=MassMomentGravity(degree), gm=gm)[1]
+        worst[name] = float(np.linalg.norm(tm - tau, axis=1).max())
     return {name: v / tau_max for name, v in worst.items()}
 
 

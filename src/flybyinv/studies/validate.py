@@ -153,21 +153,21 @@ def polyhedron() -> ValidationRow:
 
 def direct_vs_moments() -> ValidationRow:
     """Direct sum (Eqs. 1-2) vs degree-4 mass moments at 201 states along the paper's flyby."""
-    from ..core.dynamics.eom import force_torque
-    from ..dynamics import DOP853, DirectSumGravity, MassMomentGravity, propagate
-    from ..dynamics.propagate import model_arrays
+    from ..dynamics import (
+        DOP853,
+        DirectSumGravity,
+        MassMomentGravity,
+        gravity_force_torque,
+        propagate,
+    )
 
     t0 = time.perf_counter()
     body = _asymmetric_cloud()
     tr = propagate(body, _paper_initial(), 1e5, integrator=DOP853(rtol=1e-13), output_step=500.0)
-    mm = model_arrays(body, MassMomentGravity(4), "coupled", GM_EARTH)
-    ds = model_arrays(body, DirectSumGravity(), "coupled", GM_EARTH)
-    wf = wt = 0.0
-    for r, q in zip(tr.r_c, tr.q):
-        F1, t1 = force_torque(r, q, *mm)
-        F2, t2 = force_torque(r, q, *ds)
-        wf = max(wf, float(np.linalg.norm(F1 - F2) / np.linalg.norm(F2)))
-        wt = max(wt, float(np.linalg.norm(t1 - t2) / np.linalg.norm(t2)))
+    F1, t1 = gravity_force_torque(body, tr.r_c, tr.q, gravity=MassMomentGravity(4), gm=GM_EARTH)
+    F2, t2 = gravity_force_torque(body, tr.r_c, tr.q, gravity=DirectSumGravity(), gm=GM_EARTH)
+    wf = float((np.linalg.norm(F1 - F2, axis=1) / np.linalg.norm(F2, axis=1)).max())
+    wt = float((np.linalg.norm(t1 - t2, axis=1) / np.linalg.norm(t2, axis=1)).max())
     return ValidationRow("direct-vs-moments", "direct sum vs degree-4 mass moments along the "
                          "paper's flyby", {"force": wf, "torque": wt},
                          {"force": 1e-14, "torque": 1e-14},
@@ -176,8 +176,7 @@ def direct_vs_moments() -> ValidationRow:
 
 def torque_free() -> ValidationRow:
     """Energy, |L| and |q| over 1e5 s of torque-free rotation (DOP853, rtol 1e-14)."""
-    from ..core.rotation import quats_to_matrices
-    from ..dynamics import DOP853, InitialState, propagate
+    from ..dynamics import DOP853, InitialState, propagate, rotation_matrices
 
     t0 = time.perf_counter()
     body = _asymmetric_cloud()
@@ -187,7 +186,7 @@ def torque_free() -> ValidationRow:
     I = np.array(body.inertia_tensor)
     Iw = tr.omega @ I
     energy = 0.5 * np.einsum("ij,ij->i", tr.omega, Iw)
-    L_n = np.einsum("nij,nj->ni", quats_to_matrices(np.ascontiguousarray(tr.q)), Iw)
+    L_n = np.einsum("nij,nj->ni", rotation_matrices(tr.q), Iw)
     values = {"energy": float(np.abs(energy / energy[0] - 1).max()),
               "L": float(np.abs(np.linalg.norm(L_n, axis=1) / np.linalg.norm(L_n[0]) - 1).max()),
               "q": float(np.abs(np.linalg.norm(tr.q, axis=1) - 1).max())}
@@ -198,15 +197,14 @@ def torque_free() -> ValidationRow:
 
 def kepler() -> ValidationRow:
     """Degree-0 gravity vs the analytic Kepler orbit over 1e5 s through perigee."""
-    from ..core.kepler import kepler_propagate
-    from ..dynamics import DOP853, MassMomentGravity, propagate
+    from ..dynamics import DOP853, MassMomentGravity, propagate, two_body_states
 
     t0 = time.perf_counter()
     body = _asymmetric_cloud()
     ini = _paper_initial()
     tr = propagate(body, ini, 1e5, gravity=MassMomentGravity(0), integrator=DOP853(rtol=1e-14),
                    output_step=500.0)
-    r, _ = kepler_propagate(np.array(ini.r_c), np.array(ini.v_c), tr.t - tr.t[0], GM_EARTH)
+    r, _ = two_body_states(ini.r_c, ini.v_c, tr.t - tr.t[0], GM_EARTH)
     err = float(np.linalg.norm(tr.r_c - r, axis=1).max())
     return ValidationRow("kepler", "point mass vs analytic Kepler, 1e5 s through perigee",
                          {"dr": err}, {"dr": 1e-4}, "{dr} m", time.perf_counter() - t0, "m")
@@ -263,7 +261,7 @@ def validate(rows=None, *, large: bool = False, progress: bool = False) -> list[
 
 def validation_markdown(rows: list[ValidationRow]) -> str:
     """The README's validation table: ``| check | result |`` plus each row's bound."""
-    lines = ["| check | result | must be below (why: `flybyinv.campaign.validate`) |",
+    lines = ["| check | result | must be below (why: `flybyinv.studies.validate`) |",
              "|---|---|---|"]
     for r in rows:
         bound = ", ".join(_short(v) for v in r.bounds.values())
