@@ -12,7 +12,7 @@ Sun, the tumbling uniform ellipsoid). The arc: its two Goldstone passes (8.8-13.
   0.01 mag. *A timing configuration, not an observing plan*: these passes are in California's
   daytime and after perigee the body is 14 deg from the Sun at phase ~166 deg, so ground
   photometry is impossible there (the feasible 2029 lightcurves are at night, Maunakea and
-  La Palma before perigee: ``tests/invert/test_batch_measured.py``). The photometry-only fit on
+  La Palma before perigee: ``tests/invert/inertia/test_batch_measured.py``). The photometry-only fit on
   this arc is poorly conditioned (ratios' sigma ~0.5), so it is timed from the truth's start;
 * photometry + imaging: the same magnitudes and a Ramses-like companion 9.4 km away imaging 100
   landmarks every 60 s (1 px), the fit started off the truth by a few sigma.

@@ -18,7 +18,7 @@ Reported (and written to ``--out``/results.json, the summary to ``--out``/README
 * the worst trusted |error|/sigma (the target: none above 4);
 * seconds per fit (covariance and restarts included) and the start strategy's record.
 
-The CI variant is ``tests/invert/test_batch_goldstone.py`` (the first 10 seeds).
+The CI variant is ``tests/invert/inertia/test_batch_goldstone.py`` (the first 10 seeds).
 
     FLYBYINV_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python bench/study_batch_goldstone.py \
         [--draws 40] [--first 1] [--out docs/studies/batch-goldstone]

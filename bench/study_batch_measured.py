@@ -1,5 +1,5 @@
 """Calibration of the batch attitude fit on photometry + imaging, 2029 geometry (issue 17 item 6):
-``--draws`` seeded noise draws, the numbers of ``tests/invert/test_batch_measured.py`` written out.
+``--draws`` seeded noise draws, the numbers of ``tests/invert/inertia/test_batch_measured.py`` written out.
 
 Truth, measurements and start as that test (its module docstring): ``apophis-2029-goldstone`` at
 60 s; ground photometry at night (Maunakea, Haleakala, La Palma; 300 s, 0.01 mag + 0.02 mag per
@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "invert"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "invert" / "inertia"))
 from test_batch_measured import make_plan, noisy  # the test's own set-up
 
 from flybyinv.body.mass_model import RATIO_NAMES
@@ -86,7 +86,7 @@ def main():
     lines = [
         "# The batch attitude fit on photometry + imaging, 2029 geometry (issue 17 item 6)", "",
         (f"`python bench/study_batch_measured.py --draws {n}`: the truth, measurements and start "
-         "of `tests/invert/test_batch_measured.py` (its docstring), draws "
+         "of `tests/invert/inertia/test_batch_measured.py` (its docstring), draws "
          "`SeedSequence(17).spawn(n)`. Every number is in `results.json`."), "",
         f"* Status 1 (converged, observable, model accepted): {summary['status_1']}/{n}.",
         ("* RMS of error/sigma per ratio: " + ", ".join(f"{k} {v:.2f}" for k, v in rms.items())
