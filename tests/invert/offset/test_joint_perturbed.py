@@ -17,7 +17,7 @@ from flybyinv.invert.orbit_perturbed import PerturbedOrbit, perturbations_from
 from flybyinv.observe import NoiseModel, observe
 
 _spec = importlib.util.spec_from_file_location(  # the dynamics tests' asymmetric cloud
-    "_dynamics_conftest", Path(__file__).parents[1] / "dynamics" / "conftest.py")
+    "_dynamics_conftest", Path(__file__).parents[2] / "dynamics" / "conftest.py")
 _mod = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_mod)
 ellipsoid_cloud = _mod.ellipsoid_cloud
