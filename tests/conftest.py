@@ -7,6 +7,7 @@ import importlib
 from pathlib import Path
 
 import pytest
+from _camp import TINY
 from optional_inputs import missing
 
 SHARED_DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
@@ -28,3 +29,22 @@ def rtree():
         return importlib.import_module("rtree")
     except ImportError:
         missing("rtree not installed (pip install -e '.[test]')")
+
+
+# --- the tiny campaign and its reference store: campaign/, report/ and studies/ tests ------------
+
+@pytest.fixture(scope="session")
+def tiny():
+    from flybyinv.campaign.spec import load_campaign
+    return load_campaign(TINY)
+
+
+@pytest.fixture(scope="session")
+def reference_store(tiny, tmp_path_factory):
+    """The tiny campaign run in this process, one draw after another."""
+    from flybyinv.campaign.executors import SequentialExecutor
+    from flybyinv.campaign.run import run_campaign
+
+    path = tmp_path_factory.mktemp("ref") / "ref.sqlite"
+    run_campaign(tiny, path, executor=SequentialExecutor(), progress=False)
+    return path

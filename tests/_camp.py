@@ -1,4 +1,5 @@
-"""Helpers of the campaign tests: the tiny campaign (seconds), store comparison, CLI runs."""
+"""Helpers of the campaign, studies and report tests: the tiny campaign (seconds), store
+comparison, CLI runs."""
 
 from __future__ import annotations
 
@@ -9,8 +10,8 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).parent
-TINY = HERE / "tiny.toml"
-SRC = HERE.parent.parent / "src"
+TINY = HERE / "campaign" / "tiny.toml"
+SRC = HERE.parent / "src"
 VOLATILE = {"results": ("wall_s",), "draws": ("wall_s", "finished_utc")}
 """Columns that hold wall-clock values; every other stored value is seed-determined."""
 

@@ -1,7 +1,12 @@
 """Spin-state figures (report/spin.py): drawn from a SpinSeries, written as PNG and PDF."""
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "dynamics"))  # the spin tests' body
 from test_spin import six_point_body
 
 from flybyinv.dynamics import DOP853, InitialState, MassMomentGravity, propagate

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _camp import TINY
 
 from flybyinv.campaign.analysis import required_factor, summarise
 from flybyinv.campaign.crb_scan import inverse_information
@@ -91,13 +92,12 @@ def test_confirmation_skips_a_configuration_with_no_trusted_estimate(tiny, tmp_p
     still written, without a confirmation row for it."""
     import sqlite3
     import tomllib
-    from pathlib import Path
 
     from flybyinv.campaign.executors import SequentialExecutor
     from flybyinv.campaign.run import run_campaign
     from flybyinv.campaign.spec import parse_campaign
 
-    data = tomllib.loads((Path(__file__).parent / "tiny.toml").read_text())
+    data = tomllib.loads(TINY.read_text())
     data["campaign"]["draws"] = 2
     data["sweep"].append({"name": "acc", "sources": ["position"], "factors": [10],
                           "others": "baseline"})
