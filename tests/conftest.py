@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 from _camp import TINY
 from optional_inputs import missing
+from sigint_guard import pytest_configure, pytest_runtest_protocol  # noqa: F401 (hooks)
 
 SHARED_DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
 """Shape models (``apophis_radar_v233s7.obj``, ``apophis_1014.obj``) beside the repository."""
