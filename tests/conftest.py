@@ -13,6 +13,25 @@ from sigint_guard import pytest_configure, pytest_runtest_protocol  # noqa: F401
 
 SHARED_DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
 """Shape models (``apophis_radar_v233s7.obj``, ``apophis_1014.obj``) beside the repository."""
+SLOW_LIST = Path(__file__).with_name("slow.txt")
+
+
+def slow_prefixes(path: Path = SLOW_LIST) -> tuple[str, ...]:
+    """Node-id prefixes of the tests marked ``slow`` (``tests/slow.txt``; ``#`` comments)."""
+    lines = (ln.split("#", 1)[0].strip() for ln in path.read_text().splitlines())
+    return tuple(ln for ln in lines if ln)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark ``slow`` every test whose node id (relative to the repository) starts with an entry
+    of ``tests/slow.txt``; the default selection (``-m 'not slow'`` in pyproject) skips them."""
+    prefixes = slow_prefixes()
+    root = Path(config.rootpath)
+    for item in items:
+        rel = Path(item.path).resolve().relative_to(root).as_posix()
+        nodeid = rel + item.nodeid[item.nodeid.index("::"):] if "::" in item.nodeid else rel
+        if nodeid.startswith(prefixes):
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.fixture(scope="session")
