@@ -10,18 +10,10 @@ import pytest
 from _camp import TINY
 from optional_inputs import missing
 from sigint_guard import pytest_configure, pytest_runtest_protocol  # noqa: F401 (hooks)
+from slow_list import slow_prefixes
 
 SHARED_DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
 """Shape models (``apophis_radar_v233s7.obj``, ``apophis_1014.obj``) beside the repository."""
-SLOW_LIST = Path(__file__).with_name("slow.txt")
-
-
-def slow_prefixes(path: Path = SLOW_LIST) -> tuple[str, ...]:
-    """Node-id prefixes of the tests marked ``slow`` (``tests/slow.txt``; ``#`` comments)."""
-    lines = (ln.split("#", 1)[0].strip() for ln in path.read_text().splitlines())
-    return tuple(ln for ln in lines if ln)
-
-
 def pytest_collection_modifyitems(config, items):
     """Mark ``slow`` every test whose node id (relative to the repository) starts with an entry
     of ``tests/slow.txt``; the default selection (``-m 'not slow'`` in pyproject) skips them."""

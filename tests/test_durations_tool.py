@@ -5,7 +5,7 @@ import importlib.util
 from pathlib import Path
 
 import pytest
-from conftest import SLOW_LIST, slow_prefixes
+from slow_list import SLOW_LIST, slow_prefixes
 
 TOOL = Path(__file__).resolve().parents[1] / "tools" / "test_durations.py"
 _spec = importlib.util.spec_from_file_location("test_durations_tool_module", TOOL)
