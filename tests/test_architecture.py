@@ -1,4 +1,4 @@
-"""The package layout keeps the pipeline's one-way data flow (design.md, style.md item 2)."""
+"""The package layout keeps the pipeline's one-way data flow (docs/design.md §1, style.md item 2)."""
 
 import ast
 import sys

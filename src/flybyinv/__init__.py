@@ -1,6 +1,6 @@
 """flybyinv: an asteroid's mass distribution from the orbit and spin of a close planetary flyby.
 
-Pipeline (design.md)::
+Pipeline (docs/design.md §1)::
 
     Scenario -> MassModel -> Trajectory -> Observations -> Estimate -> Campaign -> Report
 
@@ -12,7 +12,7 @@ of B relative to N expressed in B; centre-of-mass offset ``c`` from the referenc
 __version__ = "0.1.0"
 
 GM_EARTH = 3.986004418e14
-"""Earth's gravitational parameter (m^3 s^-2), design.md."""
+"""Earth's gravitational parameter (m^3 s^-2), docs/design.md §2."""
 
 _VERBS = {
     "build_body": "flybyinv.body", "load_shape": "flybyinv.body",

@@ -175,7 +175,7 @@ def test_radar_model_reference_point_reproduces_paper(radar_shape):
     # the paper's value comes from its point cloud; the exact polyhedron centroid is 0.45 m away
     assert np.linalg.norm(c - paper) < 0.6
     ratios = radar_shape.exact_mass_properties(M_APOPHIS).normalised_ratios
-    # design.md: exact polyhedron integration gives 1.297, 1.369 (paper: 1.2984, 1.3632)
+    # docs/design.md §12 (data): exact polyhedron integration gives 1.297, 1.369 (paper: 1.2984, 1.3632)
     np.testing.assert_allclose(ratios[:2], [1.297, 1.369], atol=6e-4)
 
 

@@ -1,4 +1,4 @@
-"""Gravity kernels against closed forms and against each other (design.md validation)."""
+"""Gravity kernels against closed forms and against each other (docs/design.md §13 validation)."""
 
 import math
 

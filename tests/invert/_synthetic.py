@@ -1,8 +1,8 @@
 """Independent synthetic observations for the inversion tests (scipy only, not dynamics/).
 
 Centre of mass on a point-mass (Kepler) orbit, attitude from Euler's equation with the MacCullagh
-torque ``tau = 3 GM/|r|^5 (r_B × I r_B)`` (design.md), both integrated together with
-``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-13). Observables (design.md):
+torque ``tau = 3 GM/|r|^5 (r_B × I r_B)`` (docs/design.md §7), both integrated together with
+``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-13). Observables (docs/design.md §8):
 ``r_o = r_c - R c``, ``v_o = v_c - R (omega × c)``.
 """
 

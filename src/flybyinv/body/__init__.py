@@ -1,4 +1,4 @@
-"""The ``body`` stage: what the asteroid is (design.md).
+"""The ``body`` stage: what the asteroid is (docs/design.md §5).
 
 A shape (triaxial :class:`Ellipsoid`, a closed triangle mesh read by :func:`load_shape`, or the
 built-in :func:`apophis_like`), a density model (:class:`Uniform`, :class:`RadialGradient`,

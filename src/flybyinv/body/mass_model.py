@@ -1,4 +1,4 @@
-"""The asteroid as a mass-point cloud and its mass properties (paper Sec. 2.3, design.md)."""
+"""The asteroid as a mass-point cloud and its mass properties (paper Sec. 2.3, docs/design.md §5)."""
 
 from __future__ import annotations
 
@@ -59,7 +59,7 @@ class MassProperties:
     volume : float
         m^3.
     com_offset : ndarray (3,)
-        Centre of mass relative to the reference point, in B (m): the ``c`` of design.md.
+        Centre of mass relative to the reference point, in B (m): the ``c`` of docs/design.md §5.
     inertia_tensor : ndarray (3, 3)
         About the centre of mass, B axes, kg m^2 (``I_xy = -integral of rho x y``).
     inertia_integrals : ndarray (35,) or None
@@ -142,7 +142,7 @@ class MassModel:
             raise ValueError("`masses` must all be positive")
         total = float(np.sum(m))
         if self.exact is None:
-            com = np.sum(m[:, None] * pts, axis=0) / total  # c = sum(m_i rho_i) / M (design.md)
+            com = np.sum(m[:, None] * pts, axis=0) / total  # c = sum(m_i rho_i) / M (docs/design.md §5)
             T = inertia_integrals(pts - com, m, MAX_DEGREE)
             T[index_of(1, 0, 0):index_of(1, 0, 0) + 3] = 0.0  # first moments vanish about the COM
         else:

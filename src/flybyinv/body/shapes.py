@@ -1,6 +1,6 @@
 """Shapes that hold an asteroid: a triaxial ellipsoid and a closed triangle mesh.
 
-Every shape lives in the body frame B (design.md): the shape's own axes with origin at its
+Every shape lives in the body frame B (docs/design.md §5): the shape's own axes with origin at its
 *reference point* (the point an observer tracks, the paper's "geometric centre"). Lengths in m.
 
 The common interface (:class:`Shape`): ``contains(points)``, ``bounds``, ``volume`` (exact),

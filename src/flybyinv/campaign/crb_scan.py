@@ -88,7 +88,7 @@ def crb_rows(campaign, s: int, sim, windows: list) -> tuple[list, list, list]:
                           n["velocity"], n["attitude"], n["angular_velocity"]))
         if not campaign.estimators_for(conf.name) or not campaign.crb_enabled:
             continue
-        # the bound assumes the design.md noise law (white, per component); another law of
+        # the bound assumes the docs/design.md §9 noise law (white, per component); another law of
         # the omega noise gets no bound rather than a wrong one
         sig = (bound_sigmas(*info_for(c), n) if conf.angular_velocity_law == "per-component"
                else None)

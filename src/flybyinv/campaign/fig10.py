@@ -2,7 +2,7 @@
 
 The paper (Sec. 3.3, Fig. 10) says its Euler-residual + PSO estimator recovers the inertia ratios
 "within approximately 0.1 %" at baseline noise; read literally (five-point stencil on adjacent
-5 s samples, design.md noise) it is 2.8 % off on the diagonal ratios, an errors-in-variables
+5 s samples, docs/design.md §9 noise) it is 2.8 % off on the diagonal ratios, an errors-in-variables
 bias (:mod:`flybyinv.invert.inertia.euler_eiv`). The built-in campaign
 ``paper-fig10-readings`` runs the estimator under each reading of the stencil step, smoothing
 and omega noise law (its file says which); this module
@@ -18,7 +18,7 @@ and omega noise law (its file says which); this module
   of the reading in the paper's Table 3), and the verdict on each reading of the claim
   (:data:`CLAIMS`): "yes" when every ``value + 2 SE`` is within 1e-3, "no" when some
   ``value - 2 SE`` exceeds it, else "borderline" (the value an RMS error or a scatter). Each row's ``group`` is "step", "smoothing" (readings of the
-  estimator on the design.md noise), "noise law" (the literal estimator on another omega noise
+  estimator on the docs/design.md §9 noise), "noise law" (the literal estimator on another omega noise
   law) or "noise-free".
 
 The *matching* reading is the shortest stencil step (the paper's own five-point stencil, only

@@ -6,7 +6,7 @@ draw index, one noisy observation set is drawn and every estimator is run on it.
 checked on load; an error names it as ``section.key`` (``estimator[2].options`` for the third
 ``[[estimator]]`` table). ``builtin/*.toml`` are complete, commented examples.
 
-Seeds (design.md, "Campaigns"): draw ``(scenario s, configuration c, index d)`` uses
+Seeds (docs/design.md §11): draw ``(scenario s, configuration c, index d)`` uses
 ``SeedSequence(seed, spawn_key=(s, c, d))``; its first child draws the noise, child ``1 + k``
 feeds estimator ``k``. No seed depends on execution order or worker count.
 """

@@ -102,7 +102,7 @@ def encounter_start(scenario: str = "apophis-2029", start_offset: float = START_
 
 
 def draw_seed(seed: int, set_name: str, index: int) -> np.random.SeedSequence:
-    """The seed of draw ``index`` of ``set_name`` (design.md: from the draw's identity, never
+    """The seed of draw ``index`` of ``set_name`` (docs/design.md §11: from the draw's identity, never
     from execution order; the first n draws of a longer run are the n draws of a shorter one)."""
     return np.random.SeedSequence(seed, spawn_key=(zlib.crc32(set_name.encode()), index))
 

@@ -1,6 +1,6 @@
 """Analytic two-body (Kepler) propagation with universal variables.
 
-Used as the reference for the point-mass validation (design.md) and as the fast Kepler model of
+Used as the reference for the point-mass validation (docs/design.md §13) and as the fast Kepler model of
 the paper's centre-of-mass fit (Sec. 2.4.2, Eq. 15). Works for elliptic, parabolic and hyperbolic
 orbits (the flyby is hyperbolic). Formulation: Bate, Mueller & White (1971) Ch. 4; the Lagrange
 ``g`` coefficient is written without the cancellation-prone ``dt - chi^3 S / sqrt(mu)`` form.

@@ -84,7 +84,7 @@ def inertia_integrals(points: np.ndarray, masses: np.ndarray, max_degree: int = 
 def inertia_tensor_from_integrals(T: np.ndarray) -> np.ndarray:
     """Inertia tensor (3, 3) in kg m^2 from the degree-2 integrals about the centre of mass.
 
-    ``Ixx = T_020 + T_002``, ``Ixy = -T_110`` and cyclic (design.md convention).
+    ``Ixx = T_020 + T_002``, ``Ixy = -T_110`` and cyclic (docs/design.md §5 convention).
     """
     xx, xy, xz = T[index_of(2, 0, 0)], T[index_of(1, 1, 0)], T[index_of(1, 0, 1)]
     yy, yz, zz = T[index_of(0, 2, 0)], T[index_of(0, 1, 1)], T[index_of(0, 0, 2)]

@@ -1,4 +1,4 @@
-"""Quaternion kernels. Convention (design.md): ``q = [w, x, y, z]``, scalar first, unit norm,
+"""Quaternion kernels. Convention (docs/design.md §6): ``q = [w, x, y, z]``, scalar first, unit norm,
 rotating body-frame vectors into the inertial frame, ``v_N = R(q) v_B``; kinematics
 ``q_dot = 0.5 q ⊗ [0, omega]`` with ``omega`` in B (paper Eq. 5)."""
 

@@ -1,6 +1,6 @@
 """Attitude from the conventions people publish, into flybyinv's scalar-first B->N quaternion.
 
-flybyinv's attitude (design.md) is the unit quaternion ``q = [w, x, y, z]`` (scalar first) of the
+flybyinv's attitude (docs/design.md §6) is the unit quaternion ``q = [w, x, y, z]`` (scalar first) of the
 rotation ``R`` that takes body-frame components to inertial ones, ``v_N = R v_B``: the columns of
 ``R`` are the body axes written in N. Every conversion here goes through
 ``scipy.spatial.transform.Rotation``; nothing is hand-written.

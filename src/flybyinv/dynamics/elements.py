@@ -12,7 +12,7 @@ Frames (all geocentric, non-rotating):
 ``"perigee"``
     Orbit (perifocal) frame: +x toward perigee, +z along the orbit normal ``h / |h|``.
 ``"start"``
-    The paper's frame (design.md, and :func:`flybyinv.dynamics.flyby_initial_orbit`): +x toward
+    The paper's frame (docs/design.md §3, and :func:`flybyinv.dynamics.flyby_initial_orbit`): +x toward
     the body's start position, +z along the orbit normal.
 ``"eme2000"``
     Earth mean equator and equinox of J2000 (ICRF axes), placed by the classical angles

@@ -13,7 +13,7 @@ from .._values import frozen_array
 
 @dataclass(frozen=True, slots=True)
 class InitialState:
-    """State at the scenario epoch (design.md conventions).
+    """State at the scenario epoch (docs/design.md §3 conventions).
 
     ``r_c`` (3,) m and ``v_c`` (3,) m/s: centre of mass in N; ``q`` (4,): attitude, scalar first,
     B→N (normalised on construction); ``omega`` (3,) rad/s: angular velocity in B.

@@ -1,4 +1,4 @@
-"""Perturbations beyond the point-mass Earth as named, switchable terms (design.md).
+"""Perturbations beyond the point-mass Earth as named, switchable terms (docs/design.md §7).
 
 ``Perturbations(earth_j2=True, moon=True, sun=True, epoch="2029-04-13T13:30:00")`` is handed to
 :func:`~flybyinv.dynamics.propagate`; its :meth:`~Perturbations.to_meta` goes into the trajectory

@@ -1,6 +1,6 @@
 """Tumbling spin states from published parameters, and the published parameters of a state.
 
-Conventions (design.md; Pravec et al. 2005, 2014; Kaasalainen 2001; Samarasinha & A'Hearn 1991):
+Conventions (docs/design.md §3, §6; Pravec et al. 2005, 2014; Kaasalainen 2001; Samarasinha & A'Hearn 1991):
 
 * principal moments ``Ia <= Ib <= Ic`` (a = long axis, c = short axis); ``E0 = |L|^2 / (2 Ic)``,
   the lowest energy at this |L|, so ``E/E0 >= 1``; SAM for ``E/E0 < Ic/Ib``, LAM above;

@@ -11,7 +11,7 @@ from .._values import frozen_array
 
 @dataclass(frozen=True, slots=True)
 class Trajectory:
-    """Sampled state ``[r_c, v_c, q, omega]`` (paper Eqs. 3–6, design.md conventions).
+    """Sampled state ``[r_c, v_c, q, omega]`` (paper Eqs. 3–6, docs/design.md §6, §10).
 
     Parameters
     ----------

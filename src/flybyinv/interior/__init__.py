@@ -12,7 +12,7 @@ their covariance) and a shape, and answers what a planetary scientist asks of th
 
 Every hypothesis is piecewise uniform and its moments are exact (:mod:`.moments`: polyhedra,
 clipped polyhedra and balls; no point clouds). Frame B, SI units, reference point at the B
-origin (design.md).
+origin (docs/design.md §3, §5).
 """
 
 from .compare import HypothesisTest, default_hypotheses, test_hypotheses

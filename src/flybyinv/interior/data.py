@@ -1,7 +1,7 @@
 """What the interior stage consumes: estimated moments with their covariance.
 
 :class:`MomentData` is the vector of measured quantities an interior hypothesis must explain, in
-one fixed layout of up to three blocks (design.md conventions, body frame B):
+one fixed layout of up to three blocks (docs/design.md §5 conventions, body frame B):
 
 * ``offset``: centre-of-mass offset ``c`` from the reference point (3, m);
 * ``ratios``: ``[Iyy, Izz, Ixy, Ixz, Iyz] / Ixx`` about the centre of mass (5);

@@ -12,7 +12,7 @@ scaled copies of the shape. The simulated body (:func:`flybyinv.body.build_body`
 region moments, so a hypothesis at the true parameters predicts the simulated body to rounding.
 
 :func:`observables` turns a mass-moment vector into the project's quantities: the centre-of-mass
-offset ``c`` (m, B; design.md), the five ratios ``[Iyy, Izz, Ixy, Ixz, Iyz] / Ixx`` of the inertia
+offset ``c`` (m, B; docs/design.md §5), the five ratios ``[Iyy, Izz, Ixy, Ixz, Iyz] / Ixx`` of the inertia
 tensor about the centre of mass, and the ten ``T3 / Ixx`` (m) of
 :mod:`flybyinv.invert.common.moments3` (``T_gamma = int rho d^gamma``, ``d = x - c``).
 """

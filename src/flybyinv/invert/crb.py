@@ -10,7 +10,7 @@ noise-free observables with respect to all unknowns, evaluated on the truth; the
     orbit:     r_c(t0) (3, m, N), v_c(t0) (3, m/s, N)
     offset:    c (3, m, B)
 
-Observables and their sensitivities (design.md conventions): attitude and angular velocity from the
+Observables and their sensitivities (docs/design.md §6 conventions): attitude and angular velocity from the
 variational equations of :mod:`flybyinv.core.invert.attitude_batch` (including the orbit's effect
 through the torque); ``r_o = r_c - R c`` and ``v_o = v_c - R (omega × c)`` through the orbit's
 state-transition matrix (Kepler, or the truth's own force model — Earth J2, Moon, Sun — with its

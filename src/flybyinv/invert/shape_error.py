@@ -8,7 +8,7 @@ an uncertain similarity transform ``x_B = (1 + s) Rot(theta) x_M + d``:
 * ``theta`` (3) — small rotation angles (rad, rotation vector of M's axes in B);
 * ``d`` (3) — registration offset of the model's origin (the tracked reference point) in B (m).
 
-What the observer then reports (design.md conventions, ``R`` = B -> N):
+What the observer then reports (docs/design.md §8, ``R`` = B -> N):
 
 * the reference point is M's origin, at ``d`` in B: ``r_o' = r_o + R d``,
   ``v_o' = v_o + R (omega × d)``;

@@ -1,4 +1,4 @@
-"""observe/: what an observer sees of a propagated trajectory (design.md "Observables").
+"""observe/: what an observer sees of a propagated trajectory (docs/design.md §8).
 
 ``observe(trajectory, com_offset, ...)`` samples the reference-point position and velocity,
 attitude and angular velocity, with optional noise (:class:`NoiseModel`), into

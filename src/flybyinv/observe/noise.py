@@ -1,4 +1,4 @@
-"""Observation noise models (design.md, "Relative noise"; paper Sections 2.2 and 3.3)."""
+"""Observation noise models (docs/design.md §9; paper Sections 2.2 and 3.3)."""
 
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ class NoiseModel:
         How the omega noise was made; the paper (Sec. 3.3, "relative noise ... 1e-7") does not
         say, and its Fig. 10 depends on it (``docs/method-notes.md``, "Fig. 10 readings").
         With ``s`` the level read as above (``level × |omega|`` for relative noise):
-        ``"per-component"`` (design.md, the default): each component gets sigma ``s``;
+        ``"per-component"`` (docs/design.md §9, the default): each component gets sigma ``s``;
         ``"vector-norm"``: the error *vector* has RMS length ``s`` (sigma ``s / sqrt(3)`` per
         component); ``"magnitude"``: only the norm is noisy, ``omega (1 + s z / |omega|)``
         with one standard normal ``z`` per sample (the direction exact); ``"from-attitude"``:

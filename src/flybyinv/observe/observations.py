@@ -26,7 +26,7 @@ _CORRS = ("corr_r", "corr_v")
 
 @dataclass(frozen=True, slots=True)
 class Observations:
-    """Sampled observables of the reference point and attitude (design.md "Observables").
+    """Sampled observables of the reference point and attitude (docs/design.md §8).
 
     Parameters
     ----------

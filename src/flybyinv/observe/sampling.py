@@ -102,7 +102,7 @@ def observe(trajectory: Trajectory, com_offset, *, cadence: float | None = None,
             window: tuple[float, float] | None = None, noise: NoiseModel = _NO_NOISE,
             rng=None, meta: dict | None = None,
             observables: tuple = OBSERVABLES) -> Observations:
-    """Sample what an observer records of a propagated trajectory (design.md "Observables").
+    """Sample what an observer records of a propagated trajectory (docs/design.md §8).
 
     ``r_o = r_c - R(q) c`` (paper Eq. 13), ``v_o = v_c - R(q) (omega × c)``, ``q`` and
     ``omega``, optionally noisy (:class:`NoiseModel`).
@@ -139,7 +139,7 @@ def observe(trajectory: Trajectory, com_offset, *, cadence: float | None = None,
         ``model`` (:class:`~flybyinv.observe.model.ObservationModel`) records the observables,
         the noise law, the trajectory's force model and GM, its TDB epoch and frame (from the
         trajectory's metadata: :func:`flybyinv.dynamics.propagate` writes them; else Kepler,
-        Earth's GM, no epoch, design.md's frame N). ``meta`` holds ``scenario``,
+        Earth's GM, no epoch, docs/design.md §3's frame N). ``meta`` holds ``scenario``,
         ``reference_point``, ``seed``, ``cadence``, ``window``, ``flybyinv_version``.
         The true ``com_offset`` is deliberately *not* recorded: it is what invert/ estimates.
 

@@ -25,7 +25,7 @@ from .figures import plt
 _TEX = {"Iyy/Ixx": r"$I_{yy}/I_{xx}$", "Izz/Ixx": r"$I_{zz}/I_{xx}$",
         "Ixy/Ixx": r"$I_{xy}/I_{xx}$", "Ixz/Ixx": r"$I_{xz}/I_{xx}$",
         "Iyz/Ixx": r"$I_{yz}/I_{xx}$"}
-LAW_WORDS = {"per-component": "omega noise per component (design.md)",
+LAW_WORDS = {"per-component": "omega noise per component (docs/design.md §9)",
              "vector-norm": "omega noise on the error vector's norm",
              "magnitude": "omega noise on the norm of omega only (direction exact)",
              "from-attitude": "omega differenced from the noisy attitude"}

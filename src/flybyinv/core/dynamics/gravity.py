@@ -10,7 +10,7 @@ B (N) and the torque about its centre of mass in B (N m). The caller rotates ``F
   then keeps ~1e-15 relative precision although each point's lever-arm term is ~|r|/|d| ≈ 1e5 times
   larger than the total.
 * :func:`force_torque_mass_moments` — the same field expanded in the body's inertia integrals
-  ``T_alpha = sum m d^alpha`` to a chosen degree (design.md "mass moments"), using the Cartesian
+  ``T_alpha = sum m d^alpha`` to a chosen degree (docs/design.md §5), using the Cartesian
   Taylor coefficients ``a_beta = d^beta(1/|r|) / beta!`` of the inverse distance::
 
       1/|r + d| = sum_beta a_beta(r) d^beta,   F_b = GM sum_alpha (alpha_b + 1) a_{alpha+e_b} T_alpha,

@@ -11,7 +11,7 @@ and ``cheb`` (n_third, n_seg, 3, n_coef): Chebyshev coefficients of each third b
 position (m) on consecutive segments of ``seg_len`` seconds starting at ``t_table0`` (seconds past
 the scenario epoch). ``n_third = 0`` and ``j2_on = 0`` switch every term off.
 
-Terms (design.md "Perturbations are named terms"):
+Terms (docs/design.md §7):
 
 * **Earth J2** on the orbit (point-mass body): ``a = grad U``,
   ``U = (GM J2 R^2 / 2) (r^-3 - 3 z^2 r^-5)`` with ``z = p . r`` along Earth's pole ``p``; and the

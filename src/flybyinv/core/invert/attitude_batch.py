@@ -15,7 +15,7 @@ with ``a_beta`` the Taylor coefficients of ``1/|r|`` (:func:`inverse_distance_ta
 (positions 10..19) the octupole. The gradient follows from ``d a_beta / d r_i = (beta_i + 1)
 a_{beta + e_i}``.
 
-Normalisation (design.md): everything here works with the tensor normalised to ``Ixx = 1``,
+Normalisation (docs/design.md §5): everything here works with the tensor normalised to ``Ixx = 1``,
 ``Ihat = I / Ixx``, and the normalised integrals ``That = T / Ixx`` (degree 2 dimensionless,
 ``That_2 = tr(Ihat)/2 E - Ihat``; degree 3 in m).
 

@@ -3,7 +3,7 @@
 Residual at sample k for a trial inertia tensor ``I`` (B axes, about the centre of mass)::
 
     e_k(I) = I omega_dot_k + omega_k × (I omega_k) - tau_k(I),
-    tau_k(I) = 3 GM / |r_k|^5  (r_Bk × I r_Bk)                 (MacCullagh, design.md)
+    tau_k(I) = 3 GM / |r_k|^5  (r_Bk × I r_Bk)                 (MacCullagh, docs/design.md §7)
 
 with ``omega`` in B (rad/s), ``omega_dot`` in B (rad/s^2) and ``r_B`` the Earth->body vector in
 B (m). The paper's Eq. 12 writes the first term as ``omega_dot``; that is a typo, the Euler

@@ -1,4 +1,4 @@
-"""Observable and noise kernels on plain float64 arrays (SI, design.md conventions).
+"""Observable and noise kernels on plain float64 arrays (SI, docs/design.md §9 conventions).
 
 Everything here is vectorised numpy over samples: the work per sample is a handful of flops, so
 numpy's loops are already memory bound and a numba kernel would only add compile time. Rotation

@@ -29,7 +29,7 @@ So a uniform ellipsoid with semi-axes (A, B, C) along (x, y, z) has ``K20 = (2C^
 (4 (A^2 + B^2 + C^2))`` and ``K22 = (A^2 - B^2) / (8 (A^2 + B^2 + C^2))``: AIME's K22 > 0 puts
 the long axis on x.
 
-In the project's convention (design.md) the moments are the inertia integrals ``T_gamma = int rho
+In the project's convention (docs/design.md §5) the moments are the inertia integrals ``T_gamma = int rho
 x^gamma`` (graded order of :mod:`flybyinv.core.multiindex`: degree 2 ``200, 110, 101, 020, 011,
 002``; degree 3 ``300, 210, 201, 120, 111, 102, 030, 021, 012, 003``); every ``K_lm`` is a fixed
 linear form in them divided by ``I_A = T200 + T020 + T002``, so any common scale (``T / Ixx`` as

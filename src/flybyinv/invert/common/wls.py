@@ -2,7 +2,7 @@
 joint): observation sigmas with a rounding floor, the homogeneous weighted solve with ``Ixx = 1``,
 observability status, small vector helpers.
 
-Conventions as design.md: tensor normalised to ``Ixx = 1``, ratios ``[Iyy, Izz, Ixy, Ixz, Iyz]``,
+Conventions as docs/design.md §5: tensor normalised to ``Ixx = 1``, ratios ``[Iyy, Izz, Ixy, Ixz, Iyz]``,
 ``That`` the normalised inertia integrals of :mod:`flybyinv.core.invert.attitude_batch`.
 """
 

@@ -25,7 +25,7 @@ omega: :func:`~flybyinv.invert.common.stencil.derivative_kernel`). With omega no
 error is ``sum_p (d*g)_p z_{k+p} / h`` with covariance ``S_k = sum_p (d*g)_p^2 Sigma_{k+p} /
 h^2``. Column ``j`` of ``dA_k`` from it is ``E_j d omega_dot_k`` (``E_j`` the symmetric basis
 tensor of ratio j) and ``dA_k pbar = Ibar d omega_dot_k``, so ``g_j = sum_k tr(E_j Ibar S_k)``.
-For the design.md law (each component sigma_k = level |omega_k|, ``Sigma_k = sigma_k^2 E``)
+For the docs/design.md §9 law (each component sigma_k = level |omega_k|, ``Sigma_k = sigma_k^2 E``)
 this is (**EIV-3**)::
 
     b = -(sum_m d_m^2 / h^2) H^-1 t sum_k sigma_k^2,    t = [Iyy, Izz, 2 Ixy, 2 Ixz, 2 Iyz],

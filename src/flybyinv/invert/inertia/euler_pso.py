@@ -4,7 +4,7 @@ Fitness. For the trial tensor ``I(theta)`` built from the five ratios with ``Ixx
 (:func:`~flybyinv.body.mass_model.inertia_from_ratios`), the residual at each sample is
 ``e_k = I omega_dot_k + omega_k × I omega_k - tau_k(I)`` (Eq. 7; the paper's Eq. 12 drops the
 ``I`` in front of ``omega_dot``, a typo) with the gravity-gradient torque in its general vector
-form ``tau = 3 GM / |r|^5 (r_B × I r_B)``, ``r_B = R^T r`` (design.md; the paper's Eqs. 9–11 are
+form ``tau = 3 GM / |r|^5 (r_B × I r_B)``, ``r_B = R^T r`` (docs/design.md §7; the paper's Eqs. 9–11 are
 its principal-axis components). Eq. 12 is written as a norm; here the fitness is the sum of the
 squared norms over the window, ``F(theta) = sum_k |e_k|^2``.
 

@@ -1,6 +1,6 @@
 """Closed-form inertia: the Euler residual (paper Eq. 12) solved as weighted linear least squares.
 
-Model (design.md conventions, tensor normalised to ``Ixx = 1``)::
+Model (docs/design.md §5 conventions, tensor normalised to ``Ixx = 1``)::
 
     e_k = Ihat omega_dot_k + omega_k × Ihat omega_k - tau_2(Ihat; r_Bk) - GM C_3(r_Bk) m
         = A_k p,      p = [Ixx = 1, Iyy, Izz, Ixy, Ixz, Iyz, u],

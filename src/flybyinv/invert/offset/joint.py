@@ -1,7 +1,7 @@
 """Centre of mass with the initial orbit state estimated ("joint"; issue 4, item 5).
 
 Unknowns ``x = [r_c(t0), v_c(t0), c]`` (m, m/s in N; m in B), ``t0`` the first sample of the
-window. Observation model (design.md, paper Eqs. 13–14 rearranged), with the observed attitude
+window. Observation model (docs/design.md §6, paper Eqs. 13–14 rearranged), with the observed attitude
 ``R_k`` and angular velocity ``omega_k``::
 
     r_o(t_k) = r_c(t_k) - R_k c,        v_o(t_k) = v_c(t_k) - R_k (omega_k × c),
