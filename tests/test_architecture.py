@@ -41,6 +41,46 @@ def _target_stage(path: Path, module: str, level: int) -> str | None:
     return parts[0] if parts else "__init__"
 
 
+ARCHITECTURE = Path(__file__).resolve().parents[1] / "docs" / "architecture.md"
+
+
+def _documented_packages() -> dict:
+    """``{"invert/common": {"core", "body", ...}}``: the rows of docs/architecture.md's package
+    table (first cell `` `name/` ``, last cell the flybyinv stages it may import)."""
+    rows = {}
+    for line in ARCHITECTURE.read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) < 3 or not (cells[0].startswith("`") and cells[0].endswith("/`")):
+            continue
+        name = cells[0].strip("`").rstrip("/")
+        assert name not in rows, f"docs/architecture.md lists `{name}/` twice"
+        rows[name] = {w.strip() for w in cells[-1].replace(" only", "").split(",")}
+    return rows
+
+
+def test_architecture_doc_lists_every_package():
+    documented = set(_documented_packages())
+    actual = {p.parent.relative_to(PKG).as_posix() for p in PKG.rglob("__init__.py")} - {"."}
+    missing = sorted(documented - actual)
+    unlisted = sorted(actual - documented)
+    assert not missing, f"docs/architecture.md lists packages that are not in src/: {missing}"
+    assert not unlisted, f"packages in src/ without a row in docs/architecture.md: {unlisted}"
+
+
+def test_architecture_doc_names_what_each_package_imports():
+    bad = []
+    for name, allowed in _documented_packages().items():
+        own = name.split("/")[0]
+        for path in (PKG / name).glob("*.py"):
+            for module, level in _imports(path):
+                target = _target_stage(path, module, level)
+                if target in (None, own) or target in SHARED or target not in ORDER:
+                    continue
+                if target not in allowed:
+                    bad.append(f"{path.relative_to(PKG)} imports {target}")
+    assert not bad, ("docs/architecture.md's imports column leaves out:\n" + "\n".join(bad))
+
+
 def test_no_stage_reaches_back():
     bad = []
     for path in PKG.rglob("*.py"):
