@@ -1,10 +1,18 @@
-"""The real 2029 encounter, tracked from Goldstone: passes, the tumbling spin's change, and an
-inversion that uses only the passes (the README's "The real 2029 encounter").
+"""
+The real 2029 encounter, tracked from Goldstone
+===============================================
+
+The Apophis encounter of 2029-04-13 with Earth J2, the Moon and the Sun, tracked from
+Goldstone: the passes, the tumbling spin's change, and a centre-of-mass inversion that uses
+only the passes (the user guide's "The real 2029 encounter"). The figure shows the geocentric
+distance with the tracked passes shaded.
 
     python examples/apophis_2029_tracking.py
 """
 
 import tempfile
+
+import matplotlib.pyplot as plt
 
 from flybyinv.invert import invert_com_offset
 from flybyinv.observe.merge import merge_tracks
@@ -33,3 +41,14 @@ sigma = est.covariance.diagonal() ** 0.5
 print(f"joint offset fit on the passes ({est.meta['force_model']}) (m): error "
       + ", ".join(f"{e:+.2f} +- {s:.2f}" for e, s in zip(est.errors, sigma))
       + f"; status: {est.status}")
+
+fig, ax = plt.subplots(figsize=(6.4, 3.2))
+ax.plot(traj.t / 3600, traj.distance / 1e3, color="k", lw=1.0)
+for track in sim.tracks.values():
+    for a, b in track.meta["segments"]:
+        ax.axvspan(a / 3600, b / 3600, color="tab:blue", alpha=0.2)
+ax.set_xlabel("time from 2029-04-13 13:30 TDB (h)")
+ax.set_ylabel("geocentric distance (km)")
+ax.set_title("Goldstone passes (shaded) around perigee")
+fig.tight_layout()
+plt.show()

@@ -1,4 +1,11 @@
-"""Invert a user's observation file (ECSV): inertia ratios and centre-of-mass offset.
+"""
+A small inversion of an observation file
+========================================
+
+Invert a user's observation file (ECSV): inertia ratios with the closed-form ``linear``
+estimator, then the centre-of-mass offset with the ``joint`` fit. The figure shows each
+estimate's error in units of its own formal sigma (when the truth is known): an honest sigma
+puts them within a few units of zero.
 
 Run:  python examples/invert_my_ecsv.py [observations.ecsv]
 
@@ -11,6 +18,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 
 from flybyinv.body import body_from_inertia
@@ -52,3 +60,15 @@ if offset.covariance is not None:
     print("1-sigma (m):", np.array2string(np.sqrt(np.diag(offset.covariance)), precision=3))
 if truth is not None:
     print("truth ratios:", np.round(truth.normalised_ratios, 5), " offset:", truth.com_offset)
+
+if truth is not None and inertia.covariance is not None and offset.covariance is not None:
+    z_ratios = (inertia.x - truth.normalised_ratios) / np.sqrt(np.diag(inertia.covariance))
+    z_offset = (offset.x - truth.com_offset) / np.sqrt(np.diag(offset.covariance))
+    fig, ax = plt.subplots(figsize=(6.4, 3.2))
+    names = [*inertia.names, *offset.names]
+    ax.bar(names, np.r_[z_ratios, z_offset], color=["tab:blue"] * 5 + ["tab:orange"] * 3)
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_ylabel("(estimate - truth) / sigma")
+    ax.set_title("Errors in units of the formal sigma")
+    fig.tight_layout()
+    plt.show()

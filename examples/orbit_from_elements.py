@@ -1,10 +1,18 @@
-"""A flyby hyperbola from its elements, in three frames, flown with a body from inertia.
+"""
+A short noise-free flyby from orbital elements
+==============================================
+
+A flyby hyperbola from its elements (perigee radius ``q`` and eccentricity ``e``) in three frames,
+then flown for 20 hours through perigee with a body given only by its principal moments. The
+figure shows the geocentric distance and the small change of the spin rate that the tidal torque
+makes at perigee.
 
 Run:  python examples/orbit_from_elements.py
 """
 
 import math
 
+import matplotlib.pyplot as plt
 import numpy as np
 
 from flybyinv.body import body_from_inertia
@@ -42,3 +50,15 @@ el = orbit_elements(traj.r_c[-1], traj.v_c[-1])
 print(f"after the flyby: q = {el['q'] / 1e3:.3f} km, e = {el['e']:.6f}")
 dw = np.linalg.norm(traj.omega[-1]) / np.linalg.norm(traj.omega[0]) - 1
 print(f"relative change of the spin rate across perigee: {dw:+.3e}")
+
+fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(6.4, 4.8))
+hours = (traj.t - traj.t[k]) / 3600
+ax1.plot(hours, np.linalg.norm(traj.r_c, axis=1) / 1e3)
+ax1.set_ylabel("distance (km)")
+ax2.plot(hours, np.linalg.norm(traj.omega, axis=1) / np.linalg.norm(traj.omega[0]) - 1)
+ax2.set_ylabel("|omega| / |omega_0| - 1")
+ax2.set_xlabel("time from the closest sample (h)")
+ax2.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3), useOffset=False)
+fig.suptitle("A flyby at q = 38 011.5 km, e = 4.2539")
+fig.tight_layout()
+plt.show()

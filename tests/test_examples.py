@@ -29,6 +29,10 @@ def test_example_runs(script, monkeypatch, capsys):
         assert "|r| = 38011.5 km" in out    # the closest sample is the perigee (q)
     if script == "invert_my_ecsv.py":
         assert "status: 1" in out
+    if script == "interior_hypotheses.py":   # the bilobed truth: homogeneous out, bilobed in
+        assert "preferred (consistent, lowest BIC, optimum inside the box): bilobed" in out
+        rows = {line.split()[0]: line.split()[-1] for line in out.splitlines() if line.strip()}
+        assert rows["homogeneous"] == "excluded" and rows["bilobed"] == "consistent"
     if script == "apophis_2029_tracking.py":  # the full model's perigee, passes, a trusted fit
         assert "closest approach 38011.4" in out and "passes 31620-47160 s" in out
         assert "status: 1" in out

@@ -55,7 +55,7 @@ class DOP853:
     """Adaptive Dormand–Prince 8(5,3) with dense output, for reference accuracy.
 
     ``rtol`` is relative; ``atol`` defaults to ``rtol`` times the size of each block of the initial
-    state (|r_c|, |v_c|, 1 for q, |omega|), i.e. a mixed norm in which every block is held to
+    state (``|r_c|``, ``|v_c|``, 1 for q, ``|omega|``), i.e. a mixed norm in which every block is held to
     ``rtol`` of its own scale. ``max_step`` (s) bounds the step (default: unbounded, as scipy).
     """
 

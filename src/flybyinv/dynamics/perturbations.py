@@ -129,7 +129,7 @@ class Perturbations:
 
     def third_body_degree(self, body: str) -> int:
         """Body moment degree in ``body``'s torque: ``degree`` for the Moon, at most 2 for the
-        Sun (its degree-3 term is |d|/|r| ~ 2e-9 of its quadrupole torque, itself 5.5e-6 of
+        Sun (its degree-3 term is ``|d|/|r|`` ~ 2e-9 of its quadrupole torque, itself 5.5e-6 of
         Earth's at perigee)."""
         return int(self.degree) if body == "moon" else min(int(self.degree), 2)
 

@@ -44,7 +44,7 @@ def perigee(traj: Trajectory) -> tuple[float, float]:
     """Time (s) and distance (m) of the closest approach in a sampled trajectory.
 
     The root of ``r . v`` between the two samples that bracket it, on the cubic Hermite
-    interpolant of ``r_c`` through their positions and velocities (error ~ |jerk'| h^4 / 384:
+    interpolant of ``r_c`` through their positions and velocities (error ~ ``|jerk'| h^4 / 384``:
     sub-millimetre at 5 s sampling near the 2029 perigee).
     """
     rv = np.einsum("ij,ij->i", traj.r_c, traj.v_c)

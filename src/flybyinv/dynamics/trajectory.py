@@ -73,7 +73,7 @@ class Trajectory:
 
     @property
     def distance(self) -> np.ndarray:
-        """Geocentric distance of the centre of mass |r_c| (m), shape (n,)."""
+        """Geocentric distance of the centre of mass ``|r_c|`` (m), shape (n,)."""
         return np.linalg.norm(self.r_c, axis=1)
 
     # --- spin outputs (issue 11 item 6, issue 8 item 6); conventions in dynamics/spin.py ---

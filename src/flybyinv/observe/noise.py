@@ -25,7 +25,7 @@ class NoiseModel:
     position, velocity, angular_velocity : float
         Noise level of the reference-point position ``r_o``, its velocity ``v_o`` and the
         angular velocity ``omega``. With ``kind="relative"`` each Cartesian component of the
-        vector ``x`` at a sample gets Gaussian noise of sigma ``level × |x|`` (|x| of the true
+        vector ``x`` at a sample gets Gaussian noise of sigma ``level × |x|`` (``|x|`` of the true
         value at that sample; dimensionless level). With ``kind="absolute"`` the sigma is the
         level itself in SI units: m, m/s and rad/s.
     attitude : float
@@ -48,8 +48,8 @@ class NoiseModel:
         omega was not measured but differenced from the noisy attitude, so its error is the
         central difference of the attitude error ``e`` (one-sided at the ends): ``d omega_k =
         (e_{k+1} - e_{k-1}) / (2 h)``, sigma ``attitude / (sqrt(2) h)`` per component (first
-        order in ``e``; the truncation error of differencing the true attitude, ~(|omega|
-        h)^2 / 6 relative, is left out); ``angular_velocity`` must then be 0. This is a
+        order in ``e``; the truncation error of differencing the true attitude, about
+        ``(|omega| h)^2 / 6`` relative, is left out); ``angular_velocity`` must then be 0. This is a
         property of how the data were made, not of an estimator: it lives here and in the
         observations' record (:meth:`to_dict`).
 

@@ -116,7 +116,7 @@ def observe(trajectory: Trajectory, com_offset, *, cadence: float | None = None,
         ``com_offset`` attribute (a :class:`~flybyinv.body.mass_model.MassModel`) is accepted.
     cadence : float, optional
         Observation interval (s). Keeps the samples at ``t0 + k·cadence`` (within 1e-9 s, or
-        1e-12·|t| for large times), ``t0`` being the first sample inside ``window``. The
+        1e-12·``|t|`` for large times), ``t0`` being the first sample inside ``window``. The
         trajectory's output step must divide the cadence. Default: every sample.
     window : (float, float), optional
         ``(t_start, t_end)`` (s), inclusive. Default: the whole trajectory.
