@@ -18,6 +18,14 @@ def run(tmp_path_factory):
     return out, settings, results, paths
 
 
+def test_report_opens_with_a_settings_table(run):
+    # issue 19 item 6: a readable table of the run's settings, not a JSON dump
+    _, settings, _, paths = run
+    lines = paths["report"].read_text().splitlines()
+    assert lines[2] == "| setting | value |" and "{" not in "\n".join(lines[:16])
+    assert f"| mass points per body (`n_points`) | {settings.n_points:,} |" in lines
+    assert "| paper window length (`window_length`) | 40,000 s |" in lines
+
 def test_paper_window_meets_issue_thresholds(run):
     # Issue 3: noise-free, prior-box start, paper window: ratios within 1e-5 relative, offset
     # within 1e-4 m (the paper reports < 1e-5 and ~1e-5 m).

@@ -98,6 +98,16 @@ class CampaignStore:
     def __init__(self, path: Path, conn: sqlite3.Connection, lock=None):
         self.path, self.conn, self._lock = Path(path), conn, lock
 
+    def __repr__(self) -> str:
+        """One line: the file, the campaign's name and how many draws it holds (no rows)."""
+        try:
+            name = self.campaign_dict().get("name", "?")
+            n = self.query("SELECT COUNT(*) FROM draws")[0][0]
+            body = f"campaign {str(name)[:40]!r}, {n} finished draws"
+        except (CampaignError, KeyError, ValueError, sqlite3.Error):
+            body = "not readable (closed or not a campaign store)"
+        return f"<CampaignStore {str(self.path)[-80:]}: {body}>"
+
     # -- reading ------------------------------------------------------------------------------
     def query(self, sql: str, params=()) -> list:
         try:

@@ -66,6 +66,16 @@ class Trajectory:
     def __len__(self) -> int:
         return int(self.t.shape[0])
 
+    def __repr__(self) -> str:
+        """One line with the shapes and units (no array dump; the arrays are attributes)."""
+        n = len(self)
+        span = f"t {self.t[0]:.6g}..{self.t[-1]:.6g} s" if n else "empty"
+        model = ", ".join(str(self.meta[k]) for k in ("gravity", "integrator")
+                          if isinstance(self.meta.get(k), str))
+        return (f"<Trajectory: {n} samples, {span}; r_c ({n}, 3) m, v_c ({n}, 3) m/s in N; "
+                f"q ({n}, 4) B->N; omega ({n}, 3) rad/s in B"
+                + (f"; {model[:60]}" if model else "") + ">")
+
     @property
     def states(self) -> np.ndarray:
         """Packed states (n, 13): ``[r_c, v_c, q, omega]``."""

@@ -157,12 +157,17 @@ class Observations:
         return int(self.t.shape[0])
 
     def __repr__(self) -> str:
-        span = (f"{self.t[0]:.6g}..{self.t[-1]:.6g} s" if len(self) else "empty")
-        return (f"<Observations: {len(self)} samples, t {span}; "
-                f"{', '.join(self.model.observables)}; noise "
-                f"{'none' if self.is_noise_free else self.model.noise.to_dict()['kind']}; "
-                f"force model {self.model.force_model}; "
-                f"track {self.meta.get('track') or '-'}>")
+        """One line: samples, time span, each recorded observable with its shape and unit, the
+        noise law, force model and track (no array dump)."""
+        n = len(self)
+        span = (f"t {self.t[0]:.6g}..{self.t[-1]:.6g} s" if n else "empty")
+        units = {"r_o": "m", "v_o": "m/s", "q": "B->N", "omega": "rad/s"}
+        arrays = ", ".join(f"{name} {tuple(getattr(self, name).shape)} {units[name]}"
+                           for name in _VALUES if getattr(self, name) is not None)
+        noise = "none" if self.is_noise_free else self.model.noise.to_dict()["kind"]
+        return (f"<Observations: {n} samples, {span}; {arrays or 'no state observables'}; "
+                f"noise {noise}; force model {self.model.force_model[:40]}; "
+                f"track {str(self.meta.get('track') or '-')[:30]}>")
 
     @property
     def observables(self) -> tuple:

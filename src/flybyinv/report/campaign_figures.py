@@ -33,25 +33,34 @@ def histogram_figure(summary, s: int, c: int, params: tuple, title: str):
             if x.size == 0:
                 ax.text(0.5, 0.5, "no trusted draw", ha="center", transform=ax.transAxes)
                 continue
-            ax.hist(x, bins=max(5, int(np.sqrt(x.size)) + 1), density=True, color="tab:blue",
+            # drawn as deviations from the truth in a power of ten named in the axis label: no
+            # offset notation ("1e-5+1.3658"), short tick labels that cannot overlap
+            ref = truth if np.isfinite(truth) else float(np.mean(x))
+            scale = _decade(x - ref)
+            d = (x - ref) / scale
+            ax.hist(d, bins=max(5, int(np.sqrt(d.size)) + 1), density=True, color="tab:blue",
                     alpha=0.6)
-            mu, sd = float(np.mean(x)), float(np.std(x, ddof=1)) if x.size > 1 else 0.0
-            lo, hi = np.percentile(x, [16, 84])
+            mu, sd = float(np.mean(d)), float(np.std(d, ddof=1)) if d.size > 1 else 0.0
+            lo, hi = np.percentile(d, [16, 84])
             ax.axvspan(lo, hi, color="gold", alpha=0.3, label="68 % interval")
             if sd > 0:
                 g = np.linspace(mu - 4 * sd, mu + 4 * sd, 200)
                 ax.plot(g, np.exp(-0.5 * ((g - mu) / sd) ** 2) / (sd * np.sqrt(2 * np.pi)),
                         "r-", lw=1.2, label="fitted normal")
-            ax.axvline(truth, color="green", lw=1.5, label="truth")
+            if np.isfinite(truth):
+                ax.axvline(0.0, color="green", lw=1.5, label="truth")
             ax.axvline(mu, color="k", ls="--", lw=1.0, label="mean")
-            # no offset notation: the value is read off the axis as it is (issue 21)
-            ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 3), useOffset=False)
+            ax.ticklabel_format(axis="both", style="plain", useOffset=False)
             ax.xaxis.set_major_locator(MaxNLocator(4))
+            ax.yaxis.set_major_locator(MaxNLocator(4))
             ax.tick_params(labelsize=7)
+            name = _LABELS.get(p, p)
+            ax.set_xlabel(f"{p} − {'truth' if np.isfinite(truth) else 'mean'} {ref:.6g}"
+                          + (f"  (×{scale:.0e})" if scale != 1.0 else ""), fontsize=7)
             if i == 0:
-                ax.set_title(_LABELS.get(p, p), fontsize=9)
-            if j == 0:
-                ax.set_ylabel(f"{e}\nprobability density", fontsize=9)
+                ax.set_title(name, fontsize=9)
+            ax.set_ylabel(f"{e}\nprobability density" if j == 0 else "probability density",
+                          fontsize=8 if j == 0 else 7)
     handles = [h for ax in axes.ravel() for h in ax.get_legend_handles_labels()[0]]
     if handles:
         h, lab = next(ax.get_legend_handles_labels() for ax in axes.ravel()
@@ -60,6 +69,15 @@ def histogram_figure(summary, s: int, c: int, params: tuple, title: str):
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def _decade(values) -> float:
+    """The power of ten that brings the spread of ``values`` to 1-1000 (1 for an empty or
+    zero spread), for axes read without offset notation."""
+    spread = float(np.max(np.abs(values))) if np.size(values) else 0.0
+    if not np.isfinite(spread) or spread == 0.0:
+        return 1.0
+    return float(10.0 ** (3 * np.floor(np.log10(spread) / 3)))
 
 
 def sensitivity_figure(panels: list, params: tuple, title: str, value_label: str):

@@ -157,13 +157,48 @@ def _floor_reading(results, worse, models) -> str:
     return text
 
 
+SETTING_WORDS = {
+    "n_points": ("mass points per body", ""),
+    "max_iter": ("PSO iterations", ""),
+    "n_particles": ("PSO particles", ""),
+    "window_length": ("paper window length", "s"),
+    "seed": ("seed of every random stream", ""),
+    "shape_file": ("shape model of the Apophis cases", ""),
+    "shape_units": ("units of the shape file", ""),
+    "shape_scale_to": ("shape scaled to this longest extent", "m"),
+    "cases": ("cases", ""),
+}
+"""Reading of each :class:`~flybyinv.campaign.ReproduceSettings` field in the report."""
+
+
+def settings_markdown(settings) -> list:
+    """The run's settings as a Markdown table (setting, value, meaning), the version first;
+    the full record stays in ``results.json``."""
+    lines = ["| setting | value |", "|---|---|", f"| flybyinv version | {__version__} |"]
+    for key, value in asdict(settings).items():
+        words, unit = SETTING_WORDS.get(key, (key, ""))
+        if value is None:
+            shown = "built-in Apophis-like shape" if key == "shape_file" else "—"
+        elif isinstance(value, (list, tuple)):
+            shown = ", ".join(f"`{v}`" for v in value)
+        elif isinstance(value, float) and value.is_integer():
+            shown = f"{value:,.0f}"
+        elif isinstance(value, int):
+            shown = f"{value:,}" if key != "seed" else str(value)
+        else:
+            shown = f"`{value}`"
+        unit = f" {unit}" if unit and value is not None else ""
+        lines.append(f"| {words} (`{key}`) | {shown}{unit} |")
+    return lines
+
+
 def write_reproduction_report(results, settings, out_dir) -> dict:
     """Write the report of :func:`flybyinv.campaign.reproduce` results; return the paths."""
     out = Path(out_dir)
     figures, fig_names = _figures(results, out / "figures")
     homog = next((r for r in results if r.name == "paper-apophis-homogeneous"), None)
     lines = ["# flybyinv reproduction of the paper's Section 3", "",
-             f"flybyinv {__version__}; settings: {json.dumps(asdict(settings), default=str)}", "",
+             *settings_markdown(settings), "",
              ("Every flybyinv number below is computed by this run from noise-free simulated "
              "observations (RK4 at 5 s, degree-4 mass-moment gravity) inverted with the paper's "
              "estimators: the Euler residual minimised by PSO (Sec. 2.4.1, prior-box start) for "

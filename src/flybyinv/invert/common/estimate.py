@@ -107,6 +107,47 @@ def _common_dict(obj) -> dict:
     }
 
 
+def _sigmas(obj):
+    if obj.covariance is None:
+        return None
+    return np.sqrt(np.clip(np.diag(obj.covariance), 0.0, None))
+
+
+def _short_repr(obj, unit: str) -> str:
+    """``<InertiaEstimate batch: Iyy/Ixx=1.29812±3e-08, ...; status 1>`` (no array dump)."""
+    sig = _sigmas(obj)
+    vals = ", ".join(f"{n}={v:.6g}" + ("" if sig is None else f"±{s:.1g}")
+                     for n, v, s in zip(obj.names, obj.x,
+                                        sig if sig is not None else obj.x, strict=True))
+    extra = "" if sig is not None else "; no covariance"
+    return (f"<{type(obj).__name__} {obj.method}: x ({obj.x.size},) {unit}: {vals}{extra}; "
+            f"status {obj.status}{'' if obj.success else ' (not trusted)'}>")
+
+
+def _html_table(obj, unit: str) -> str:
+    """An HTML table (parameter, estimate, sigma, truth, error) for notebooks."""
+    from html import escape
+
+    sig = _sigmas(obj)
+    head = ["parameter", f"estimate ({unit})", "σ"]
+    if obj.truth is not None:
+        head += ["truth", "error"]
+    rows = []
+    for i, name in enumerate(obj.names):
+        cells = [escape(str(name)), f"{obj.x[i]:.10g}",
+                 "—" if sig is None else f"{sig[i]:.3g}"]
+        if obj.truth is not None:
+            cells += [f"{obj.truth[i]:.10g}",
+                      "—" if obj.errors is None else f"{obj.errors[i]:.3g}"]
+        rows.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
+    caption = (f"{escape(type(obj).__name__)} <code>{escape(obj.method)}</code>: status "
+               f"{obj.status} — {escape(obj.message)}"
+               + ("" if sig is not None else f" (no covariance: {escape(obj.covariance_reason)})"))
+    return ("<table><caption>" + caption + "</caption><thead><tr>"
+            + "".join(f"<th>{h}</th>" for h in head) + "</tr></thead><tbody>"
+            + "".join(rows) + "</tbody></table>")
+
+
 @dataclass(frozen=True, slots=True)
 class InertiaEstimate(_Common):
     """Normalised inertia tensor from the Euler residual (paper Sec. 2.4.1).
@@ -156,6 +197,12 @@ class InertiaEstimate(_Common):
         set_(self, "errors", _optional("errors", self.errors, (5,)))
         set_(self, "names", tuple(self.names))
         _freeze_common(self, 5)
+
+    def __repr__(self) -> str:
+        return _short_repr(self, "ratios to Ixx")
+
+    def _repr_html_(self) -> str:
+        return _html_table(self, "ratio to Ixx")
 
     @property
     def torque_degree(self) -> int | None:
@@ -210,6 +257,12 @@ class ComOffsetEstimate(_Common):
         set_(self, "names", tuple(self.names))
         _freeze_common(self, 3)
 
+    def __repr__(self) -> str:
+        return _short_repr(self, "m in B")
+
+    def _repr_html_(self) -> str:
+        return _html_table(self, "m, B")
+
     def to_dict(self) -> dict:
         """JSON-ready dict (lists, plain floats; NaN/inf as None)."""
         return _jsonable({"family": "com_offset", "names": list(self.names), "units": "m",
@@ -225,8 +278,15 @@ class InversionResult:
     inertia: InertiaEstimate
     com_offset: ComOffsetEstimate
 
+    def __repr__(self) -> str:
+        return f"<InversionResult:\n  {self.inertia!r}\n  {self.com_offset!r}>"
+
+    def _repr_html_(self) -> str:
+        return self.inertia._repr_html_() + self.com_offset._repr_html_()
+
     @property
     def success(self) -> bool:
+        """True when both estimates are trusted."""
         return self.inertia.success and self.com_offset.success
 
     def to_dict(self) -> dict:
