@@ -105,3 +105,28 @@ def test_change_at_the_5_sigma_threshold_is_detected():
     # false-alarm level (z > 3, p = 1.3e-3) expected in 97.7 % of draws; done-when >= 90 %
     assert np.mean(z > 3.0) >= 0.90
     assert abs(z.mean() - 5.0) < 3.0 / np.sqrt(50) * 1.2  # mean of N(5, 1) over 50, 3.6 sigma
+
+
+def test_rigid_batch_flags_a_change_at_the_maps_size():
+    import warnings
+
+    from flybyinv.invert.common.trust import STATUS_MASS_CHANGE
+    from flybyinv.invert.inertia.batch import batch
+    from flybyinv.invert.inertia.change import P_FLAG
+    grid = T_C + np.array([-3600.0, 0.0, 3600.0])
+    obs = D.observations(None, noise=NoiseModel.paper_baseline(), seed=0)
+    b = change_bound(obs, gm=S.GM, t_c=T_C, truth=_truth_x(obs), orbit=D.truth_orbit())
+    g = np.array(DN) / np.linalg.norm(DN)
+    # the map's size for an unknown change on this grid: 90 % power at the flag's p
+    a = b.omnibus_threshold(g, p=P_FLAG, power=0.9, n_times=grid.size)
+    kw = {"gm": S.GM, "orbit": D.truth_orbit(), "moments3": False, "mass_change_check": grid}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        est = batch(D.observations((T_C, tuple(a * g), (0.0, 0.0, 0.0)),
+                                   noise=NoiseModel.paper_baseline(), seed=7), **kw)
+        quiet = batch(D.observations(None, noise=NoiseModel.paper_baseline(), seed=7), **kw)
+    assert est.status == STATUS_MASS_CHANGE < 0
+    assert "change in the mass distribution" in est.message
+    assert "not a missing torque term" in est.message
+    assert est.meta["mass_change_check"]["t_c_best_s"] == T_C
+    assert quiet.status > 0 and not quiet.meta["mass_change_check"]["significant"]

@@ -14,6 +14,9 @@ an :class:`~flybyinv.errors.EstimateWarning` or its subclass
     -7  force-model mismatch: the data were made with terms (Earth J2, Moon, Sun) that the
         estimator does not model (the front end compares the data's observation model with
         what the estimator flies)
+    -8  mass change: the arc before and after some t_c disagree with one rigid body (the
+        change test of :mod:`flybyinv.invert.inertia.change`, run by the batch fit's
+        ``mass_change_check``); replaces -5, whose "missing torque term" it explains
 
 Noise-free data (every sigma 0) keep their status but carry the flag :data:`NOISE_FREE` and
 ``meta['noise_free_data']``: the fit is exact to its model, and its covariance (taken at the
@@ -42,6 +45,7 @@ STATUS_AT_BOUND = -4
 STATUS_MODEL_REJECTED = -5
 STATUS_BIASED = -6
 STATUS_FORCE_MODEL = -7
+STATUS_MASS_CHANGE = -8
 NOISE_FREE = ("noise-free data (every sigma 0): the estimate is exact to its model; its formal "
               "covariance, at the rounding-floor weights, is not a statistical uncertainty, and "
               "the model-adequacy test has no noise scale to reject a model error")
@@ -56,6 +60,9 @@ TRUST_STATUS = {
     STATUS_FORCE_MODEL: "force-model mismatch: the data were made with perturbations (Earth "
                         "J2, Moon, Sun) this estimator does not model; it is biased at the "
                         "data's precision",
+    STATUS_MASS_CHANGE: "possible change in the mass distribution: the attitude before and "
+                        "after a time t_c fits two rigid bodies significantly better than one "
+                        "(fit it with flybyinv.invert.inertia.change.fit_change)",
 }
 """Status -> message of the shared trust checks (merged into every estimator's table)."""
 

@@ -74,9 +74,11 @@ def batch(win, *, gm, truth=None, gen=None, seed=None, moments3="auto", moments3
           snr_min=10.0, std_max=0.01, com_offset="fit",
           moments3_prior=None, perturbations=None, dense=True, share_start=True,
           step_tol=STEP_TOL, start_stride="auto", starts="auto",
-          n_starts=N_STARTS) -> InertiaEstimate:
+          n_starts=N_STARTS, mass_change_check=None) -> InertiaEstimate:
     """Engine of ``invert_inertia(method="batch")`` (module docstring); see
-    :func:`fit_attitude_arc` for the options."""
+    :func:`fit_attitude_arc` for the options. ``mass_change_check``: candidate times ``t_c``
+    (s) of a change in the mass distribution, tested on the result
+    (:func:`flybyinv.invert.inertia.change.flag_mass_change`; status -8 when significant)."""
     est, _, _ = fit_attitude_arc(win, gm=gm, truth=truth, gen=gen, seed=seed, moments3=moments3,
                                  moments3_truth=moments3_truth, orbit=orbit, start=start,
                                  moments3_prior=moments3_prior,
@@ -85,6 +87,10 @@ def batch(win, *, gm, truth=None, gen=None, seed=None, moments3="auto", moments3
                                  com_offset=com_offset, perturbations=perturbations,
                                  dense=dense, share_start=share_start, step_tol=step_tol,
                                  start_stride=start_stride, starts=starts, n_starts=n_starts)
+    if mass_change_check is not None:
+        from .change import flag_mass_change  # the change fit builds on this module's set-up
+        est = flag_mass_change(est, win, gm=gm, t_grid=mass_change_check, orbit=orbit,
+                               perturbations=perturbations)
     return est
 
 
