@@ -21,7 +21,7 @@ BUILTIN = ["paper-apophis-bilobed", "paper-apophis-homogeneous", "paper-apophis-
 
 def test_builtin_scenarios_are_listed_and_valid():
     assert list_scenarios() == sorted([*BUILTIN, "apophis-2029", "apophis-2029-goldstone",
-                                       "apophis-2029-radar", "apophis-2029-plan",
+                                       "apophis-2029-radar", "apophis-2029-plan", "apophis-2029-slide",
                                        "aime-reference-asymmetric", "aime-reference-symmetric"])
     for name in BUILTIN:
         s = load_scenario(name)
@@ -100,3 +100,25 @@ def test_same_seed_same_noise(tmp_path):
     c = simulate(s.replace(observation={"seed": 5}))
     assert np.array_equal(a.observations.omega, b.observations.omega)
     assert not np.array_equal(a.observations.omega, c.observations.omega)
+
+
+def test_slide_scenario_is_detected_by_the_change_fit():
+    # apophis-2029-slide: 2e4 kg moved 100 m at perigee + 1 h, Goldstone passes, noise drawn
+    # with the scenario's seed; the change test sees it (LR far above chi2(6) at p = 5.7e-7)
+    import warnings
+
+    from scipy import stats
+
+    from flybyinv.campaign.change_study import simulate_with_change
+    from flybyinv.invert.inertia.change import P5_TWO_SIDED, fit_change
+    case, change, tracks = simulate_with_change("apophis-2029-slide")
+    assert change.t_c == pytest.approx(case.t_perigee + 3600.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        f = fit_change(tracks["attitude"], gm=case.gm, t_c=change.t_c, orbit=case.orbit,
+                       perturbations=case.pert, start=case.x11[6:11])
+    assert f.lr > stats.chi2.isf(P5_TWO_SIDED, 6)
+    true = change.relative(case.body)
+    # estimate within 5 sigma of the truth in every component (a Gaussian at 1-sigma level:
+    # the 6 components jointly inside 5 sigma fail with probability < 1e-5)
+    assert np.all(np.abs(f.delta - true) < 5 * f.sigma)

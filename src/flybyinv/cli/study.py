@@ -3,7 +3,30 @@
 from __future__ import annotations
 
 
+def run_change(args) -> int:
+    """``flybyinv study change``: the detection map of a change in the mass distribution."""
+    from ..campaign.change_study import run_change_study
+
+    r = run_change_study(args.out, draws=200 if args.draws is None else args.draws,
+                         seed=args.seed, quick=args.quick, progress=not args.quiet)
+    for row in r["map"]["rows"]:
+        if row["noise_factor"] == 1.0:
+            print(f"t_c = perigee + {row['t_c_after_perigee_h']:g} h: slide of "
+                  f"{row['slide_mass_5sigma_kg']:.3g} kg at 5 sigma (dI), "
+                  f"{row['slide_mass_from_dc_5sigma_kg']:.3g} kg (dc)")
+    n = r["monte_carlo"]["null"]
+    print(f"no change, {n['draws']} draws: false alarms at 5 % "
+          f"{n['false_alarm']['0.05']['rate']:.3f} +- {n['false_alarm']['0.05']['sigma']:.3f}")
+    print(f"wrote {args.out}/change.json, change.md, change_map.png/.pdf "
+          f"({r['wall_time_s']:.0f} s)")
+    return 0
+
+
 def run(args) -> int:
+    if args.scenario == "change":
+        return run_change(args)
+    if args.draws is None:
+        args.draws = 1000
     from ..campaign.study2029 import run_study
     from ..report.study2029 import spin_runs, write_report
 
@@ -44,10 +67,12 @@ def configure(sub) -> None:
                        "inversion accuracy with tracking passes, force-model departures")
     s.add_argument("scenario", nargs="?", default="apophis-2029",
                    help="real-date scenario (default apophis-2029; Goldstone passes are added "
-                   "when it has no [tracking])")
+                   "when it has no [tracking]); 'change': the detection map of a change in "
+                   "the mass distribution (issue 20)")
     s.add_argument("--out", required=True, help="output folder")
-    s.add_argument("--draws", type=int, default=1000,
-                   help="spin states per set and sweep (default 1000; --quick: 6)")
+    s.add_argument("--draws", type=int, default=None,
+                   help="spin states per set and sweep (default 1000; --quick: 6); 'change': "
+                   "no-change Monte Carlo draws (default 200)")
     s.add_argument("--seed", type=int, default=2029, help="seed of the phases and noise")
     s.add_argument("--quick", action="store_true", help="small sizes, no batch fits (seconds)")
     s.add_argument("--calibrate", type=int, default=0, metavar="N",

@@ -46,8 +46,9 @@ _SECTIONS = {
                     "translation", "perturbations"},
     "observation": {"cadence", "window", "noise", "seed"},
 }
-_TABLE_SECTIONS = ("tracking",)
-"""Sections checked by their own parser (``[tracking]``: :mod:`flybyinv.observe.tracking_config`)."""
+_TABLE_SECTIONS = ("tracking", "mass_change")
+"""Sections checked by their own parser (``[tracking]``: :mod:`flybyinv.observe.tracking_config`;
+``[mass_change]``: :func:`flybyinv.campaign.change_study.mass_change_of`, kept in ``raw``)."""
 
 
 class _Fields(TomlFields):
@@ -79,6 +80,8 @@ class Scenario:
         parts = [self.body, self.orbit, self.attitude, self.propagation, self.observation]
         if self.tracking is not None:  # scenarios without tracking keep their digests
             parts.append(self.tracking)
+        if "mass_change" in self.raw:  # likewise scenarios without a mass change
+            parts.append(self.raw["mass_change"])
         blob = json.dumps(parts, sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 

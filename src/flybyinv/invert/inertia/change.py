@@ -231,9 +231,9 @@ class ChangeFit:
         ``dN`` per kg of a slide): GLS ``a_hat = g^T C^-1 dN / g^T C^-1 g``,
         ``sigma_a = (g^T C^-1 g)^-1/2``, ``z = a_hat / sigma_a`` (N(0, 1) without a change)."""
         g = np.asarray(g, dtype=float)
-        Ci = np.linalg.pinv(self.covariance)
-        info = float(g @ Ci @ g)
-        a = float(g @ Ci @ self.delta) / info
+        Cig = np.linalg.solve(self.covariance, g)
+        info = float(g @ Cig)
+        a = float(Cig @ self.delta) / info
         s = 1.0 / math.sqrt(info)
         return {"a": a, "sigma_a": s, "z": a / s, "p_one_sided": float(stats.norm.sf(a / s))}
 
@@ -361,8 +361,12 @@ class ChangeBound:
         return self.F_att / k_att ** 2 + self.F_omega / k_omega ** 2
 
     def change_covariance(self, k_att=1.0, k_omega=1.0) -> np.ndarray:
-        """``(F^-1)[dN, dN]`` at noise scaled by ``k_att``, ``k_omega``."""
-        return np.linalg.pinv(self.information(k_att, k_omega), rcond=1e-15)[11:17, 11:17]
+        """``(F^-1)[dN, dN]`` at noise scaled by ``k_att``, ``k_omega`` (inverted with its
+        columns scaled to unit diagonal: the raw ``F`` spans ~30 decades)."""
+        F = self.information(k_att, k_omega)
+        d = np.sqrt(np.diag(F))
+        d[d == 0] = 1.0
+        return (np.linalg.pinv(F / np.outer(d, d), rcond=1e-13) / np.outer(d, d))[11:17, 11:17]
 
     def omnibus_threshold(self, g, *, p=P5_TWO_SIDED, power=0.9, n_times=1, k_att=1.0,
                           k_omega=1.0) -> float:
@@ -378,8 +382,8 @@ class ChangeBound:
     def directed_sigma(self, g, k_att=1.0, k_omega=1.0) -> float:
         """1-sigma of the amplitude ``a`` of a change ``dN = a g`` (``g`` (6,))."""
         g = np.asarray(g, dtype=float)
-        Ci = np.linalg.pinv(self.change_covariance(k_att, k_omega), rcond=1e-15)
-        return 1.0 / math.sqrt(float(g @ Ci @ g))
+        return 1.0 / math.sqrt(float(g @ np.linalg.solve(self.change_covariance(k_att, k_omega),
+                                                         g)))
 
 
 def change_bound(win, *, gm, t_c, truth, delta=None, orbit, perturbations=None,

@@ -1,0 +1,92 @@
+"""Report of the mass-change study (:mod:`flybyinv.campaign.change_study`): Markdown and
+figures (PNG + PDF) from its result; never recomputes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .figures import save_figure
+
+
+def _g(x):
+    return f"{x:.3g}"
+
+
+def markdown(result) -> str:
+    m = result["map"]
+    rows = m["rows"]
+    sl = m["slide"]
+    lines = [
+        f"# Detecting a change in the mass distribution: {result['scenario']}",
+        "",
+        (f"Perigee at t = {m['t_perigee_s']:.0f} s; {m['attitude_samples']} attitude and "
+        f"{m['radar_samples']} radar samples on the passes {m['passes_s']} s. Body mass "
+        f"{m['total_mass_kg']:.4g} kg, Ixx {m['Ixx_kg_m2']:.4g} kg m^2."),
+        (f"Slide: from {np.round(sl['start_m'], 1).tolist()} m (B) by "
+        f"{np.round(sl['displacement_m'], 1).tolist()} m (|d| = "
+        f"{np.linalg.norm(sl['displacement_m']):.0f} m, along the surface toward the waist)."),
+        "",
+        ("5-sigma thresholds from the Cramér–Rao bound (orbit known; the other parameters "
+        "marginalised). 'directed': a slide of this geometry, unknown mass, 5 sigma; 'omnibus':"
+        " an unknown change (6-dof LR at the 5-sigma false-alarm p = 5.7e-7, 90 % power); "
+        "'dc': the centre-of-mass jump seen by the radar."),
+        "",
+        ("| t_c - perigee (h) | noise x | max dI/Ixx (5 sigma) | slide mass, directed (kg) | "
+        "omnibus (kg) | dc along slide (m) | slide mass from dc (kg) |"),
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(f"| {r['t_c_after_perigee_h']:g} | {r['noise_factor']:g} | "
+                     f"{_g(max(r['dI_over_Ixx_5sigma'].values()))} | "
+                     f"{_g(r['slide_mass_5sigma_kg'])} | {_g(r['slide_mass_omnibus_kg'])} | "
+                     f"{_g(r['dc_along_slide_5sigma_m'])} | "
+                     f"{_g(r['slide_mass_from_dc_5sigma_kg'])} |")
+    mc = result.get("monte_carlo")
+    if mc:
+        n, s = mc["null"], mc["slide"]
+        fa = ", ".join(f"{a}: {v['rate']:.3f} +- {v['sigma']:.3f}"
+                       for a, v in n["false_alarm"].items())
+        lines += ["", (f"## Monte Carlo at t_c = perigee + {mc['t_c_after_perigee_h']:g} h "
+                      f"(seed {mc['seed']})"), "",
+                  (f"No change, {n['draws']} draws: mean LR {n['lr_mean']:.2f} (chi2(6): 6), "
+                  f"KS p = {n['ks_pvalue_chi2_6']:.2g}; false-alarm rates (nominal: rate) "
+                  f"{fa}; directed z mean {n['z_mean']:.2f}, sd {n['z_std']:.2f} (N(0, 1))."),
+                  (f"Slide of {mc['slide_mass_kg']:.3g} kg (the directed 5-sigma), {s['draws']} "
+                  f"draws: z mean {s['z_mean']:.2f} sd {s['z_std']:.2f} (expected 5, 1); "
+                  f"detected (z > 3) in {100 * s['detected_z_gt_3']:.0f} %, by the omnibus LR "
+                  f"at p = 1e-3 in {100 * s['detected_lr_p_1e-3']:.0f} %.")]
+    return "\n".join(lines) + "\n"
+
+
+def figures(result, out) -> list[Path]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    rows = result["map"]["rows"]
+    ks = sorted({r["noise_factor"] for r in rows})
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for k in ks:
+        rr = [r for r in rows if r["noise_factor"] == k]
+        h = [r["t_c_after_perigee_h"] for r in rr]
+        axes[0].semilogy(h, [r["slide_mass_5sigma_kg"] for r in rr], "o-", label=f"noise x{k:g}")
+        axes[1].semilogy(h, [r["slide_mass_from_dc_5sigma_kg"] for r in rr], "s--",
+                         label=f"noise x{k:g}")
+    axes[0].set_title("slide mass at 5 sigma from the attitude (dI)")
+    axes[1].set_title("slide mass at 5 sigma from the radar (dc)")
+    for ax in axes:
+        ax.set_xlabel("t_c - perigee (h)")
+        ax.set_ylabel("mass moved 100 m (kg)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    paths = save_figure(fig, Path(out) / "change_map")
+    plt.close(fig)
+    return paths
+
+
+def write_change_report(result, out) -> None:
+    out = Path(out)
+    (out / "change.md").write_text(markdown(result))
+    figures(result, out)
