@@ -11,14 +11,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from flybyinv.invert.inertia.change import (
-    ChangeProblem,
-    _arcs,
-    change_bound,
-    fit_change,
-    setup,
-    split_times,
-)
+from flybyinv.invert.inertia.change import ChangeProblem, _arcs, fit_change, setup, split_times
+from flybyinv.invert.inertia.change_bound import change_bound
 from flybyinv.observe import NoiseModel
 
 T_C = D.T_PERIGEE + 3600.0  # perigee + 1 h
@@ -112,7 +106,7 @@ def test_rigid_batch_flags_a_change_at_the_maps_size():
 
     from flybyinv.invert.common.trust import STATUS_MASS_CHANGE
     from flybyinv.invert.inertia.batch import batch
-    from flybyinv.invert.inertia.change import P_FLAG
+    from flybyinv.invert.inertia.change_bound import P_FLAG
     grid = T_C + np.array([-3600.0, 0.0, 3600.0])
     obs = D.observations(None, noise=NoiseModel.paper_baseline(), seed=0)
     b = change_bound(obs, gm=S.GM, t_c=T_C, truth=_truth_x(obs), orbit=D.truth_orbit())

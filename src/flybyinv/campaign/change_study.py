@@ -4,7 +4,7 @@
 For the 2029 Goldstone plan (the ``apophis-2029-goldstone`` scenario's passes: radar position
 and velocity, radar-imaging attitude and angular velocity) the smallest change detectable at
 5 sigma as a function of the time of the change ``t_c`` and of the noise, from the Cramér–Rao
-bound of the change fit (:func:`flybyinv.invert.inertia.change.change_bound`: Fisher
+bound of the change fit (:func:`flybyinv.invert.inertia.change_bound.change_bound`: Fisher
 information of ``dI/Ixx`` with the attitude, spin and ratios marginalised, the orbit known), in
 physical units:
 
@@ -37,12 +37,8 @@ from ..core.rotation import quats_to_matrices
 from ..dynamics import DOP853, MassMomentGravity
 from ..dynamics.mass_change import MassChange, propagate_with_change, reference_shift
 from ..invert.common.wls import skew
-from ..invert.inertia.change import (
-    CHANGE_NAMES,
-    P5_TWO_SIDED,
-    change_bound,
-    fit_change,
-)
+from ..invert.inertia.change import CHANGE_NAMES, P5_TWO_SIDED, fit_change
+from ..invert.inertia.change_bound import change_bound
 from ..invert.orbit import orbit_stm
 from ..scenarios import load_scenario, simulate
 from ..scenarios.simulate import initial_state, observe_tracking, perturbations_of
@@ -236,7 +232,8 @@ def monte_carlo(case, *, t_c_hours=1.0, draws_null=200, draws_change=50, seed=20
 
 def run_change_study(out, *, scenario="apophis-2029-goldstone", draws=200, seed=2029,
                      quick=False, progress=True) -> dict:
-    """The map, the Monte Carlo, and the files (``change.json``, ``change.md``, figures)."""
+    """The map and the Monte Carlo, written to ``change.json`` (the report:
+    :func:`flybyinv.report.change.write_change_report`)."""
     wall = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -250,8 +247,6 @@ def run_change_study(out, *, scenario="apophis-2029-goldstone", draws=200, seed=
                                         progress=progress)
     result["wall_time_s"] = time.perf_counter() - wall
     (out / "change.json").write_text(json.dumps(result, indent=1))
-    from ..report.change import write_change_report
-    write_change_report(result, out)
     return result
 
 

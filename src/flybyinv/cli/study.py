@@ -6,9 +6,11 @@ from __future__ import annotations
 def run_change(args) -> int:
     """``flybyinv study change``: the detection map of a change in the mass distribution."""
     from ..campaign.change_study import run_change_study
+    from ..report.change import write_change_report
 
     r = run_change_study(args.out, draws=200 if args.draws is None else args.draws,
                          seed=args.seed, quick=args.quick, progress=not args.quiet)
+    write_change_report(r, args.out)
     for row in r["map"]["rows"]:
         if row["noise_factor"] == 1.0:
             print(f"t_c = perigee + {row['t_c_after_perigee_h']:g} h: slide of "

@@ -78,7 +78,7 @@ def batch(win, *, gm, truth=None, gen=None, seed=None, moments3="auto", moments3
     """Engine of ``invert_inertia(method="batch")`` (module docstring); see
     :func:`fit_attitude_arc` for the options. ``mass_change_check``: candidate times ``t_c``
     (s) of a change in the mass distribution, tested on the result
-    (:func:`flybyinv.invert.inertia.change.flag_mass_change`; status -8 when significant)."""
+    (:func:`flybyinv.invert.inertia.change_bound.flag_mass_change`; status -8 when significant)."""
     est, _, _ = fit_attitude_arc(win, gm=gm, truth=truth, gen=gen, seed=seed, moments3=moments3,
                                  moments3_truth=moments3_truth, orbit=orbit, start=start,
                                  moments3_prior=moments3_prior,
@@ -88,7 +88,7 @@ def batch(win, *, gm, truth=None, gen=None, seed=None, moments3="auto", moments3
                                  dense=dense, share_start=share_start, step_tol=step_tol,
                                  start_stride=start_stride, starts=starts, n_starts=n_starts)
     if mass_change_check is not None:
-        from .change import flag_mass_change  # the change fit builds on this module's set-up
+        from .change_bound import flag_mass_change  # builds on this module's set-up
         est = flag_mass_change(est, win, gm=gm, t_grid=mass_change_check, orbit=orbit,
                                perturbations=perturbations)
     return est
