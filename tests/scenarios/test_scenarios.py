@@ -109,8 +109,8 @@ def test_slide_scenario_is_detected_by_the_change_fit():
 
     from scipy import stats
 
-    from flybyinv.campaign.change_study import simulate_with_change
     from flybyinv.invert.inertia.change import P5_TWO_SIDED, fit_change
+    from flybyinv.studies.change import simulate_with_change
     case, change, tracks = simulate_with_change("apophis-2029-slide")
     assert change.t_c == pytest.approx(case.t_perigee + 3600.0)
     with warnings.catch_warnings():

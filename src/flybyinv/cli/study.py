@@ -5,8 +5,8 @@ from __future__ import annotations
 
 def run_change(args) -> int:
     """``flybyinv study change``: the detection map of a change in the mass distribution."""
-    from ..campaign.change_study import run_change_study
     from ..report.change import write_change_report
+    from ..studies.change import run_change_study
 
     r = run_change_study(args.out, draws=200 if args.draws is None else args.draws,
                          seed=args.seed, quick=args.quick, progress=not args.quiet)
@@ -29,8 +29,8 @@ def run(args) -> int:
         return run_change(args)
     if args.draws is None:
         args.draws = 1000
-    from ..campaign.study2029 import run_study
     from ..report.study2029 import spin_runs, write_report
+    from ..studies.study2029 import run_study
 
     r = run_study(args.scenario, args.out, draws=args.draws, seed=args.seed, quick=args.quick,
                   batch=not args.no_batch, calibrate=args.calibrate, progress=not args.quiet)

@@ -1,4 +1,4 @@
-"""Report of the mass-change study (:mod:`flybyinv.campaign.change_study`): Markdown and
+"""Report of the mass-change study (:mod:`flybyinv.studies.change`): Markdown and
 figures (PNG + PDF) from its result; never recomputes."""
 
 from __future__ import annotations

@@ -48,7 +48,7 @@ _SECTIONS = {
 }
 _TABLE_SECTIONS = ("tracking", "mass_change")
 """Sections checked by their own parser (``[tracking]``: :mod:`flybyinv.observe.tracking_config`;
-``[mass_change]``: :func:`flybyinv.campaign.change_study.mass_change_of`, kept in ``raw``)."""
+``[mass_change]``: :func:`flybyinv.studies.change.mass_change_of`, kept in ``raw``)."""
 
 
 class _Fields(TomlFields):

@@ -32,8 +32,8 @@ from pathlib import Path
 
 import numpy as np
 from scipy import stats
+from scipy.spatial.transform import Rotation
 
-from ..core.rotation import quats_to_matrices
 from ..dynamics import DOP853, MassMomentGravity
 from ..dynamics.mass_change import MassChange, propagate_with_change, reference_shift
 from ..invert.common.wls import skew
@@ -114,7 +114,7 @@ def offset_change_bound(radar, traj, t_c, gm, *, k=1.0):
     idx = np.searchsorted(traj.t, t - 1e-6)
     r0, v0 = np.array(traj.r_c[idx[0]]), np.array(traj.v_c[idx[0]])
     _, _, Phi = orbit_stm(r0, v0, t - t[0], gm, central=True)
-    R = quats_to_matrices(np.ascontiguousarray(traj.q[idx]))
+    R = Rotation.from_quat(np.asarray(traj.q)[idx][:, [1, 2, 3, 0]]).as_matrix()  # scalar last
     W = skew(np.asarray(traj.omega)[idx])
     H = (t >= t_c).astype(float)[:, None, None]
     n = t.size

@@ -14,7 +14,7 @@ the centre-of-mass offset (Kepler fit + PSO, Sec. 2.4.2) on
   (:func:`torque_model_errors`), separate the first two.
 
 Each finished case is stored at once (``cases/<name>-<digest>.json`` + ``.npz``, no pickle: see
-:mod:`flybyinv.campaign.case_store`), so an interrupted run resumes where it stopped.
+:mod:`flybyinv.studies.case_store`), so an interrupted run resumes where it stopped.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from ..body.mass_model import ratio_errors
 from ..dynamics import time_of_perigee
 from ..invert import invert_com_offset, invert_inertia
 from ..scenarios import load_scenario, simulate
-from .case_store import CaseStoreError, load_case, save_case
+from ..studies.case_store import CaseStoreError, load_case, save_case
 
 PAPER_CASES = (
     ("paper-ellipsoid-uniform", "Ellipsoid, uniform"),
@@ -138,28 +138,22 @@ def torque_model_errors(sim, window, n_states: int = 201) -> dict:
     reference point ``r_o = r_c - R c``; the other rows move it to the true centre of mass and
     add the third-degree term, so the floor each model error sets can be read off directly."""
     from .. import GM_EARTH
-    from ..core.dynamics.eom import force_torque
-    from ..core.rotation import quat_to_matrix
-    from ..dynamics import MassMomentGravity
-    from ..dynamics.propagate import model_arrays
+    from ..dynamics import MassMomentGravity, gravity_force_torque, rotation_matrices
 
     traj, body = sim.trajectory, sim.body
     t = np.asarray(traj.t)
     idx = np.unique(np.searchsorted(t, np.linspace(window[0], window[1], n_states))
                     .clip(0, t.size - 1))
     gm = float(traj.meta.get("gm", GM_EARTH))
-    arrays = {k: model_arrays(body, MassMomentGravity(k), "coupled", gm) for k in (2, 3, 4)}
-    c = np.asarray(body.com_offset)
-    worst = dict.fromkeys(TORQUE_MODELS, 0.0)
-    tau_max = 0.0
-    for i in idx:
-        r_c, q = np.asarray(traj.r_c[i]), np.asarray(traj.q[i])
-        tau = force_torque(r_c, q, *arrays[4])[1]
-        tau_max = max(tau_max, float(np.linalg.norm(tau)))
-        r_o = r_c - quat_to_matrix(q) @ c
-        for name, (degree, where) in TORQUE_MODELS.items():
-            tm = force_torque(r_o if where == "reference" else r_c, q, *arrays[degree])[1]
-            worst[name] = max(worst[name], float(np.linalg.norm(tm - tau)))
+    r_c, q = np.asarray(traj.r_c)[idx], np.asarray(traj.q)[idx]
+    r_o = r_c - rotation_matrices(q) @ np.asarray(body.com_offset)
+    tau = gravity_force_torque(body, r_c, q, gravity=MassMomentGravity(4), gm=gm)[1]
+    tau_max = float(np.linalg.norm(tau, axis=1).max())
+    worst = {}
+    for name, (degree, where) in TORQUE_MODELS.items():
+        tm = gravity_force_torque(body, r_o if where == "reference" else r_c, q,
+                                  gravity=MassMomentGravity(degree), gm=gm)[1]
+        worst[name] = float(np.linalg.norm(tm - tau, axis=1).max())
     return {name: v / tau_max for name, v in worst.items()}
 
 
@@ -249,6 +243,6 @@ def reproduce(out_dir: str | Path, settings: ReproduceSettings | None = None, *,
                   f"max |offset error| {np.max(np.abs(c.errors)):.2e} m  "
                   f"({sum(res.timings.values()):.1f} s)", flush=True)
     if set(settings.cases) == {n for n, _ in PAPER_CASES}:  # whole Sec. 3: add 3.3 (issue 9)
-        from .section33 import run_section33
+        from ..studies.section33 import run_section33
         run_section33(out / "section-3.3", full=settings.max_iter >= 2000, progress=progress)
     return results
