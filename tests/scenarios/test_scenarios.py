@@ -122,3 +122,23 @@ def test_slide_scenario_is_detected_by_the_change_fit():
     # estimate within 5 sigma of the truth in every component (a Gaussian at 1-sigma level:
     # the 6 components jointly inside 5 sigma fail with probability < 1e-5)
     assert np.all(np.abs(f.delta - true) < 5 * f.sigma)
+
+
+def test_simulate_flies_the_scenario_mass_change():
+    # `flybyinv simulate` of apophis-2029-slide flies its [mass_change] (it flew the rigid body
+    # before): its tracks are the study's simulate_with_change's (one perigee source, one
+    # propagation; rtol 1e-12: the same integration, round-off only), the rigid run's before
+    # t_c, and not after it.
+    from flybyinv.studies.change import simulate_with_change
+    s = load_scenario("apophis-2029-slide")
+    sim = simulate(s)
+    case, change, tracks = simulate_with_change(s)
+    assert sim.trajectory.meta["mass_change"]["t_c_s"] == pytest.approx(change.t_c, abs=1e-9)
+    a, b = sim.tracks["attitude"], tracks["attitude"]
+    assert np.array_equal(a.t, b.t)
+    assert np.allclose(a.omega, b.omega, rtol=1e-12, atol=0)
+    t = np.asarray(sim.trajectory.t)
+    before, after = t < change.t_c, t > change.t_c
+    w, w_rigid = np.asarray(sim.trajectory.omega), np.asarray(case.traj.omega)
+    assert np.allclose(w[before], w_rigid[before], rtol=1e-12, atol=0)
+    assert np.max(np.abs(w[after] - w_rigid[after])) > 1e-9 * np.max(np.abs(w_rigid))

@@ -293,6 +293,22 @@ def prepare(scenario: Scenario, *, warn: bool = True) -> Setup:
                  scenario.propagation["duration"])
 
 
+def _with_mass_change(scenario, body, ini, traj, departures, **kwargs):
+    """The trajectory flown through the scenario's ``[mass_change]`` (at ``t_c`` after the
+    perigee of the rigid run, from one source as ``truth.json``'s), as the reference point is
+    observed; ``traj`` itself without one."""
+    from .mass_change import mass_change_of
+    if "mass_change" not in scenario.raw:
+        return traj
+    from ..dynamics.mass_change import propagate_with_change, reference_shift
+    rigid_run = Simulation(scenario, body, traj, None, departures, {}, {})
+    change = mass_change_of(scenario, body, rigid_run.perigee()["time_s"])
+    out = reference_shift(propagate_with_change(body, ini, scenario.propagation["duration"],
+                                                change, **kwargs), change)
+    out.meta["frame"] = traj.meta["frame"]
+    return out
+
+
 def simulate(scenario: Scenario, out_dir: str | Path | None = None, *, body: MassModel | None = None,
              progress: bool = False, setup: Setup | None = None) -> Simulation:
     """Build the body, propagate the flyby and observe it; optionally write the files.
@@ -342,6 +358,9 @@ def simulate(scenario: Scenario, out_dir: str | Path | None = None, *, body: Mas
         departures = force_model_departures(body, ini, pert, p["duration"],
                                             gravity=MassMomentGravity(min(p["degree"], 4)),
                                             gm=gm, output_step=p["output_step"])
+    traj = _with_mass_change(scenario, body, ini, traj, departures, gravity=gravity,
+                             translation=p["translation"], integrator=integrator,
+                             output_step=p["output_step"], gm=gm, perturbations=pert)
     o = scenario.observation
     # the observation model (GM, force model, epoch, frame) comes from the trajectory's record
     meta = {"scenario": scenario.name, "scenario_digest": scenario.digest}

@@ -41,6 +41,7 @@ from ..invert.inertia.change import CHANGE_NAMES, P5_TWO_SIDED, fit_change
 from ..invert.inertia.change_bound import change_bound
 from ..invert.orbit import orbit_stm
 from ..scenarios import load_scenario, simulate
+from ..scenarios.mass_change import mass_change_of, rigid
 from ..scenarios.simulate import initial_state, observe_tracking, perturbations_of
 
 T_C_HOURS = (1.0, 1.5, 2.0, 3.0, 4.0, 8.0, 16.0, 24.0)
@@ -58,11 +59,11 @@ class Case:
         self.scenario = load_scenario(scenario) if isinstance(scenario, str) else scenario
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            self.sim = simulate(self.scenario)
+            self.sim = simulate(rigid(self.scenario))   # the rigid truth (no [mass_change])
         self.body, self.traj = self.sim.body, self.sim.trajectory
         self.gm = float(self.scenario.orbit["gm"])
         self.pert = perturbations_of(self.scenario)
-        self.t_perigee = float(self.sim.departures["models"]["full"]["perigee"]["time_s"])
+        self.t_perigee = float(self.sim.perigee()["time_s"])   # truth.json's, one source
         att = self.sim.tracks["attitude"]
         self.att = self._truth_values(att)
         self.radar = self.sim.tracks["radar"]
@@ -248,31 +249,6 @@ def run_change_study(out, *, scenario="apophis-2029-goldstone", draws=200, seed=
     result["wall_time_s"] = time.perf_counter() - wall
     (out / "change.json").write_text(json.dumps(result, indent=1))
     return result
-
-
-def mass_change_of(scenario, body, t_perigee) -> MassChange | None:
-    """The scenario's ``[mass_change]`` (kind "slide": ``t_c_after_perigee_s``, ``mass_kg``,
-    ``start_m``, ``displacement_m``) as a :class:`MassChange` on ``body``; None without one."""
-    from ..errors import ScenarioError
-
-    tab = scenario.raw.get("mass_change")
-    if tab is None:
-        return None
-    where = f"{scenario.source}: mass_change"
-    allowed = {"kind", "t_c_after_perigee_s", "mass_kg", "start_m", "displacement_m"}
-    extra = set(tab) - allowed
-    if extra:
-        raise ScenarioError(f"{where}.{min(extra)} is not a field (allowed: "
-                            f"{', '.join(sorted(allowed))})")
-    if tab.get("kind") != "slide":
-        raise ScenarioError(f"{where}.kind must be 'slide', got {tab.get('kind')!r}")
-    try:
-        return MassChange.slide(body, t_perigee + float(tab["t_c_after_perigee_s"]),
-                                float(tab["mass_kg"]), tab["start_m"], tab["displacement_m"])
-    except KeyError as exc:
-        raise ScenarioError(f"{where}.{exc.args[0]} is required") from None
-    except (TypeError, ValueError) as exc:
-        raise ScenarioError(f"{where}: {exc}") from None
 
 
 def simulate_with_change(scenario="apophis-2029-slide", seed=None):
