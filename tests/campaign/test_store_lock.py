@@ -58,7 +58,9 @@ def test_two_campaigns_on_one_store_a_report_meanwhile_and_a_killed_holder(tiny,
     env = {**os.environ, "PYTHONPATH": str(SRC), "FLYBYINV_NUM_THREADS": "1",
            "NUMBA_NUM_THREADS": "1"}
     code = "import sys; from flybyinv.cli import main; sys.exit(main(sys.argv[1:]))"
-    args = ["campaign", str(TINY), "--store", str(store), "--workers", "1", "--draws", "20",
+    # 2000 draws (~minutes): the first campaign is still writing when the second comes (with 20
+    # it finished in the gap on an idle machine and the second found a complete store)
+    args = ["campaign", str(TINY), "--store", str(store), "--workers", "1", "--draws", "2000",
             "--quiet"]
     first = subprocess.Popen([sys.executable, "-c", code, *args], env=env,
                              start_new_session=True, stdout=subprocess.DEVNULL,
@@ -81,7 +83,7 @@ def test_two_campaigns_on_one_store_a_report_meanwhile_and_a_killed_holder(tiny,
         first.wait(timeout=30)
     # the killed holder's lock file is left behind, naming it; the kernel dropped its lock
     assert f"pid {first.pid} on " in lock_path(store).read_text()
-    db = open_store(store, tiny.replace(draws=20))  # not blocked by the dead holder
+    db = open_store(store, tiny.replace(draws=2000))  # not blocked by the dead holder
     try:
         assert f"pid {os.getpid()} on " in lock_path(store).read_text()
         db.verify()  # only whole draws were stored by either
