@@ -105,7 +105,7 @@ def test_campaign_store_repr_counts_draws_without_dumping_rows(tmp_path):
 def test_reproduction_settings_table_reads_every_setting():
     from dataclasses import fields
 
-    from flybyinv.campaign import ReproduceSettings
+    from flybyinv.studies import ReproduceSettings
     from flybyinv.report.reproduction import settings_markdown
 
     settings = ReproduceSettings.quick(shape_file="apophis.obj", shape_units="km")
