@@ -1,4 +1,4 @@
-"""The package layout keeps the pipeline's one-way data flow (design.md, style.md item 2)."""
+"""The package layout keeps the pipeline's one-way data flow (docs/design.md §1, style.md item 2)."""
 
 import ast
 import sys
@@ -8,7 +8,7 @@ import flybyinv
 
 PKG = Path(flybyinv.__file__).parent
 ORDER = ["core", "body", "dynamics", "observe", "invert", "interior", "scenarios", "campaign",
-         "report", "cli"]
+         "studies", "report", "cli"]
 """Pipeline order: a stage may import only stages before it (and the shared top-level modules)."""
 SHARED = {"errors", "_values", "_progress", "__init__", "_worker_env", "_toml_fields"}
 CORE_ALLOWED = {"numpy", "numba", "math"} | set(sys.stdlib_module_names)
@@ -41,6 +41,46 @@ def _target_stage(path: Path, module: str, level: int) -> str | None:
     return parts[0] if parts else "__init__"
 
 
+ARCHITECTURE = Path(__file__).resolve().parents[1] / "docs" / "architecture.md"
+
+
+def _documented_packages() -> dict:
+    """``{"invert/common": {"core", "body", ...}}``: the rows of docs/architecture.md's package
+    table (first cell `` `name/` ``, last cell the flybyinv stages it may import)."""
+    rows = {}
+    for line in ARCHITECTURE.read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) < 3 or not (cells[0].startswith("`") and cells[0].endswith("/`")):
+            continue
+        name = cells[0].strip("`").rstrip("/")
+        assert name not in rows, f"docs/architecture.md lists `{name}/` twice"
+        rows[name] = {w.strip() for w in cells[-1].replace(" only", "").split(",")}
+    return rows
+
+
+def test_architecture_doc_lists_every_package():
+    documented = set(_documented_packages())
+    actual = {p.parent.relative_to(PKG).as_posix() for p in PKG.rglob("__init__.py")} - {"."}
+    missing = sorted(documented - actual)
+    unlisted = sorted(actual - documented)
+    assert not missing, f"docs/architecture.md lists packages that are not in src/: {missing}"
+    assert not unlisted, f"packages in src/ without a row in docs/architecture.md: {unlisted}"
+
+
+def test_architecture_doc_names_what_each_package_imports():
+    bad = []
+    for name, allowed in _documented_packages().items():
+        own = name.split("/")[0]
+        for path in (PKG / name).glob("*.py"):
+            for module, level in _imports(path):
+                target = _target_stage(path, module, level)
+                if target in (None, own) or target in SHARED or target not in ORDER:
+                    continue
+                if target not in allowed:
+                    bad.append(f"{path.relative_to(PKG)} imports {target}")
+    assert not bad, ("docs/architecture.md's imports column leaves out:\n" + "\n".join(bad))
+
+
 def test_no_stage_reaches_back():
     bad = []
     for path in PKG.rglob("*.py"):
@@ -66,6 +106,27 @@ def test_core_imports_only_numpy_numba_math_and_stdlib():
                     bad.append(f"{path.relative_to(PKG)} imports flybyinv.{target}")
             elif module.split(".")[0] not in CORE_ALLOWED:
                 bad.append(f"{path.relative_to(PKG)} imports {module}")
+    assert not bad, "\n".join(bad)
+
+
+def _imported_stages(stage: str):
+    for path in (PKG / stage).rglob("*.py"):
+        for module, level in _imports(path):
+            yield path.relative_to(PKG), _target_stage(path, module, level)
+
+
+def test_studies_do_not_reach_into_core():
+    """Issue 19 item 3: a study is built on the public functions of the stages (dynamics/,
+    invert/, campaign/ ...), never on the numba kernels of core/."""
+    bad = [f"{rel} imports core" for rel, target in _imported_stages("studies")
+           if target == "core"]
+    assert not bad, "\n".join(bad)
+
+
+def test_campaign_machinery_does_not_import_studies():
+    """Issue 19 item 3: campaign/ is the machinery; the one-off studies sit on top of it."""
+    bad = [f"{rel} imports studies" for rel, target in _imported_stages("campaign")
+           if target == "studies"]
     assert not bad, "\n".join(bad)
 
 
@@ -262,6 +323,7 @@ def test_one_record_of_how_observations_were_made():
         for node in ast.walk(tree):
             if isinstance(node, ast.Compare) and any(
                     isinstance(c, ast.Constant) and c.value in ("paper-baseline", "baseline")
-                    for c in [node.left, *node.comparators]) and "campaign" not in rel.parts:
+                    for c in [node.left, *node.comparators]) and not {"campaign", "studies"} & set(
+                        rel.parts):  # there "baseline" names a campaign configuration
                 offenders.append(f"{rel}:{node.lineno} compares a noise name by hand")
     assert not offenders, offenders

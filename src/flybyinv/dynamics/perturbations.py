@@ -1,4 +1,4 @@
-"""Perturbations beyond the point-mass Earth as named, switchable terms (design.md).
+"""Perturbations beyond the point-mass Earth as named, switchable terms (docs/design.md §7).
 
 ``Perturbations(earth_j2=True, moon=True, sun=True, epoch="2029-04-13T13:30:00")`` is handed to
 :func:`~flybyinv.dynamics.propagate`; its :meth:`~Perturbations.to_meta` goes into the trajectory
@@ -129,7 +129,7 @@ class Perturbations:
 
     def third_body_degree(self, body: str) -> int:
         """Body moment degree in ``body``'s torque: ``degree`` for the Moon, at most 2 for the
-        Sun (its degree-3 term is |d|/|r| ~ 2e-9 of its quadrupole torque, itself 5.5e-6 of
+        Sun (its degree-3 term is ``|d|/|r|`` ~ 2e-9 of its quadrupole torque, itself 5.5e-6 of
         Earth's at perigee)."""
         return int(self.degree) if body == "moon" else min(int(self.degree), 2)
 

@@ -102,7 +102,7 @@ def observe(trajectory: Trajectory, com_offset, *, cadence: float | None = None,
             window: tuple[float, float] | None = None, noise: NoiseModel = _NO_NOISE,
             rng=None, meta: dict | None = None,
             observables: tuple = OBSERVABLES) -> Observations:
-    """Sample what an observer records of a propagated trajectory (design.md "Observables").
+    """Sample what an observer records of a propagated trajectory (docs/design.md §8).
 
     ``r_o = r_c - R(q) c`` (paper Eq. 13), ``v_o = v_c - R(q) (omega × c)``, ``q`` and
     ``omega``, optionally noisy (:class:`NoiseModel`).
@@ -116,7 +116,7 @@ def observe(trajectory: Trajectory, com_offset, *, cadence: float | None = None,
         ``com_offset`` attribute (a :class:`~flybyinv.body.mass_model.MassModel`) is accepted.
     cadence : float, optional
         Observation interval (s). Keeps the samples at ``t0 + k·cadence`` (within 1e-9 s, or
-        1e-12·|t| for large times), ``t0`` being the first sample inside ``window``. The
+        1e-12·``|t|`` for large times), ``t0`` being the first sample inside ``window``. The
         trajectory's output step must divide the cadence. Default: every sample.
     window : (float, float), optional
         ``(t_start, t_end)`` (s), inclusive. Default: the whole trajectory.
@@ -139,7 +139,7 @@ def observe(trajectory: Trajectory, com_offset, *, cadence: float | None = None,
         ``model`` (:class:`~flybyinv.observe.model.ObservationModel`) records the observables,
         the noise law, the trajectory's force model and GM, its TDB epoch and frame (from the
         trajectory's metadata: :func:`flybyinv.dynamics.propagate` writes them; else Kepler,
-        Earth's GM, no epoch, design.md's frame N). ``meta`` holds ``scenario``,
+        Earth's GM, no epoch, docs/design.md §3's frame N). ``meta`` holds ``scenario``,
         ``reference_point``, ``seed``, ``cadence``, ``window``, ``flybyinv_version``.
         The true ``com_offset`` is deliberately *not* recorded: it is what invert/ estimates.
 
