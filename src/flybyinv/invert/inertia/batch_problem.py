@@ -13,8 +13,10 @@ Solvers (issue 23). ``solve(method="gn")`` (the continuous-arc path of the batch
 each iteration one propagation with its sensitivities and the Cholesky factor of the whitened
 normal matrix,
 stopping when a step would move no unknown by more than :data:`GN_STEP_SIGMA` of its formal
-sigma (the solution is then the evaluated point, so the covariance reuses its Jacobian; the
-last propagations also carry the orbit columns of the consider covariance). It falls back to
+sigma (the solution is then the evaluated point, so the covariance reuses its Jacobian), or
+applying a last step below :data:`GN_FINAL_SIGMA` to the linearised residuals (2 propagations
+per degree on the paper window instead of 3); the propagations after the first carry the orbit
+columns of the consider covariance. It falls back to
 Levenberg-Marquardt from the same start when the chi-square grows or the iteration does not
 settle. ``method="lm"``: MINPACK's LM (the staged multi-start fits, and the fall-back): it
 re-factorises the 48,006 x 11-18 Jacobian unblocked at every trial step and needs ~12
@@ -34,10 +36,12 @@ from ..attitude import right_jacobian
 GN_STEP_SIGMA = 1e-6
 """Gauss-Newton stops when its next step would move no unknown by more than this fraction of
 its formal sigma (the fitted point is then within that of the minimum)."""
-GN_ORBIT_SIGMA = 1e-2
-"""Once a step is below this fraction of sigma, the next propagations also carry the orbit
-columns (the consider covariance's Jacobian at the solution, without a propagation of its
-own)."""
+GN_FINAL_SIGMA = 1e-2
+"""A Gauss-Newton step below this fraction of sigma is the last: it is applied with the
+residuals and Jacobian linearised from the evaluated point (``r + J dx``; the iteration
+converges quadratically, so the result is within ~``GN_FINAL_SIGMA^2`` sigma of the minimum,
+1e-7 sigma measured), without a propagation at the new point. The propagations after the first
+carry the orbit columns (the consider covariance's Jacobian comes with the last one)."""
 
 
 def x_scale(n_m: int) -> np.ndarray:
@@ -211,12 +215,32 @@ class BatchProblem:
                     success=True, nfev=nfev, njev=nfev,
                     message=f"Gauss-Newton: the next step is {moves:.1e} sigma "
                             f"(<= {GN_STEP_SIGMA:g})")
+            if moves <= GN_FINAL_SIGMA and (orbit or not orbit_columns):
+                return self._last_step(x, step / scale, orbit, moves, nfev)
             if nfev >= max_nfev:
                 return None
-            orbit = orbit or (orbit_columns and moves <= GN_ORBIT_SIGMA)
+            orbit = orbit_columns
             x_new = x + step / scale
             G_new, g_new, cost_new, white_new = self._normal(x_new, orbit)
             self._gn_nfev = nfev = nfev + 1
             if not cost_new <= cost * (1.0 + 1e-9):
                 return None
             x, G, g, cost, white = x_new, G_new, g_new, cost_new, white_new
+
+    def _last_step(self, x, dx, orbit, moves, nfev):
+        """The result ``x + dx`` with the evaluation at ``x`` linearised to it (residuals
+        ``r + J dx``, the same Jacobian and model attitude), cached as the evaluation at the
+        new point (:data:`GN_FINAL_SIGMA`)."""
+        white, J, q, w = self.evaluate(x, orbit=orbit)
+        x_f = x + dx
+        white_f = white + J[:, :, :self.n_x] @ dx
+        key = x_f.tobytes() + bytes([orbit])
+        if len(self._cache) >= self.CACHE:
+            self._cache.pop(next(iter(self._cache)))
+        self._cache[key] = (white_f, J, q, w)
+        r_p = self.prior_rows(x_f, self.n_x)[0]
+        fun = np.concatenate([white_f.ravel(), r_p])
+        return OptimizeResult(
+            x=x_f, cost=0.5 * float(fun @ fun), fun=fun, status=3, success=True, nfev=nfev,
+            njev=nfev, message=f"Gauss-Newton: the last step ({moves:.1e} sigma <= "
+                               f"{GN_FINAL_SIGMA:g}) applied to the linearised residuals")
