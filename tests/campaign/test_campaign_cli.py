@@ -91,3 +91,11 @@ def test_unreachable_scheduler_leaves_no_store(tmp_path):
 def test_report_of_a_missing_store(tmp_path):
     _one_line_error(cli("report", tmp_path / "none.sqlite", "--out", tmp_path / "r"),
                     "no such campaign store")
+
+
+def test_bad_chunk_is_a_one_line_error(tmp_path):
+    out = cli("campaign", TINY, "--store", tmp_path / "s.sqlite", "--chunk", "seven")
+    _one_line_error(out, "`--chunk` must be 'auto' or an integer >= 1")
+    out = cli("campaign", TINY, "--store", tmp_path / "s.sqlite", "--chunk", "0")
+    _one_line_error(out, "`chunk` must be 'auto' or an integer >= 1")
+    assert not (tmp_path / "s.sqlite").exists()
