@@ -217,6 +217,8 @@ def test_cli_json_keys_and_one_line_errors(capsys):
     assert set(rep["forward"]) >= {"period_start_h", "period_end_h", "period_min_h",
                                    "period_max_h", "pole_change_deg"}
     assert "mc_scatter" not in rep
+    info = rep["information"]["sigma"]
+    assert all(info["joint_aime"][k] <= info["spin_only_aime"][k] for k in keys[1:])
     assert main(["aime", "--parameters", "full", "--pole-prior-deg", "-1", "--rate-prior",
                  "1e-6"]) == 2
     err = capsys.readouterr().err.strip().splitlines()

@@ -3,7 +3,9 @@
 Formal sigma of the chosen parameter set, the Monte Carlo scatter with ``--draws N > 0``, and the
 forward run's spin change; Markdown by default, JSON with ``--json`` (keys ``formal_sigma.<name>``,
 ``mc_scatter.<name>``, ``forward.{period_start_h, period_end_h, period_min_h, period_max_h,
-pole_change_deg}``).
+pole_change_deg}``), and the sigma of K22, K20, K3m from spin-only data vs with the attitude and
+orbit data flybyinv fits, on the same flight (``information``; :mod:`flybyinv.campaign.
+aime_information`).
 """
 
 from __future__ import annotations
@@ -14,14 +16,20 @@ from pathlib import Path
 
 
 def run(args) -> int:
-    from ..campaign.aime import aime_reference, format_report
+    from ..campaign.aime import aime_case, aime_reference, format_report
+    from ..campaign.aime_information import format_information, information_table
 
     pole = None if args.pole_prior_deg is None else math.radians(args.pole_prior_deg)
+    case_run = aime_case(args.case)
     rep = aime_reference(args.case, parameters=args.parameters, n_draws=args.draws,
                          seed=args.seed, convention=args.convention,
                          pole_likelihood=args.pole_likelihood, pole_prior=pole,
-                         rate_prior=args.rate_prior, progress=not args.json)
-    text = json.dumps(rep, indent=1) if args.json else format_report(rep)
+                         rate_prior=args.rate_prior, progress=not args.json, case_run=case_run)
+    parts = [format_report(rep)]
+    if not args.no_information:
+        rep["information"] = information_table(args.case, case_run=case_run)
+        parts.append(format_information(rep["information"]))
+    text = json.dumps(rep, indent=1) if args.json else "\n\n".join(parts)
     print(text)
     if args.out:
         Path(args.out).write_text(json.dumps(rep, indent=1))
@@ -52,6 +60,9 @@ def configure(sub) -> None:
     s.add_argument("--rate-prior", type=float, default=None,
                    help="Gaussian prior on the initial spin rate, relative 1-sigma (with "
                         "--pole-prior-deg)")
+    s.add_argument("--no-information", action="store_true",
+                   help="leave out the table of sigma from spin-only data vs with flybyinv's "
+                        "attitude and orbit data (JSON key 'information')")
     s.add_argument("--json", action="store_true", help="print the report as JSON")
     s.add_argument("--out", help="also write the report as JSON here")
     s.set_defaults(func=run)
