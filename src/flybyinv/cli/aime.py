@@ -26,6 +26,19 @@ def run(args) -> int:
                          pole_likelihood=args.pole_likelihood, pole_prior=pole,
                          rate_prior=args.rate_prior, progress=not args.json, case_run=case_run)
     parts = [format_report(rep)]
+    if args.sample:
+        from ..campaign.aime_posterior import aime_posterior, format_posterior
+
+        opts = {} if args.sample_steps is None else (
+            {"max_steps": args.sample_steps, "block": min(200, args.sample_steps)}
+            if args.sample == "mcmc" else {"max_calls": args.sample_steps})
+        rep["posterior"] = aime_posterior(case_run, parameters=args.parameters,
+                                          method=args.sample, seed=args.seed,
+                                          convention=args.convention,
+                                          pole_likelihood=args.pole_likelihood,
+                                          stride=args.stride, sampler_options=opts,
+                                          figures=args.figures)
+        parts.append(format_posterior(rep["posterior"]))
     if not args.no_information:
         rep["information"] = information_table(args.case, case_run=case_run)
         parts.append(format_information(rep["information"]))
@@ -60,6 +73,16 @@ def configure(sub) -> None:
     s.add_argument("--rate-prior", type=float, default=None,
                    help="Gaussian prior on the initial spin rate, relative 1-sigma (with "
                         "--pole-prior-deg)")
+    s.add_argument("--sample", choices=("mcmc", "nested"), default=None,
+                   help="also sample the posterior of one noisy data set (seed --seed) from its "
+                        "least-squares solution: emcee (converged at >= 50 tau) or dynesty; "
+                        "compared with the Gaussian (JSON key 'posterior')")
+    s.add_argument("--sample-steps", type=int, default=None,
+                   help="most emcee steps (or dynesty likelihood calls) of --sample")
+    s.add_argument("--stride", type=int, default=1,
+                   help="--sample: keep every k-th 2-minute sample (default 1: AIME's data)")
+    s.add_argument("--figures", default=None,
+                   help="--sample: write the corner plot (PNG + PDF) into this directory")
     s.add_argument("--no-information", action="store_true",
                    help="leave out the table of sigma from spin-only data vs with flybyinv's "
                         "attitude and orbit data (JSON key 'information')")
