@@ -59,8 +59,8 @@ def test_lumpy_posterior_is_cut_where_the_fisher_matrix_is_degenerate(ctx, lumpy
 
 
 def test_evidence_of_a_hypothesis_without_parameters_and_bad_seed(ctx, cov):
-    # nested sampling of hypotheses with free parameters over their physical boxes takes
-    # minutes here (posterior ~1e-4 of the box per axis): not in the unit tests (docs/aime.md)
+    # hypotheses with free parameters: tests/interior/test_bayes_factor.py (one free contrast
+    # each, ~5 s per hypothesis; each likelihood call is one exact-moment evaluation, ~10 ms)
     truth = bilobed().with_fixed(lobe__split=20.0, lobe__contrast=0.3).bind(ctx)
     data = simulated(truth.raw_moments([]), cov, rng=4)
     rows = compare_evidence(data, [homogeneous()], ctx, rng=9)
