@@ -5,8 +5,10 @@
 2. one likelihood evaluation (one propagation without sensitivities) -- the unit of every
    sampler -- against AIME's published cost: the paper's fits ran ~1e4 emcee iterations of 32
    walkers (Sec. 2.3, ``N_WALKERS = 32`` in its fit script) for "tens of CPU-hours" (the
-   issue's reading of AIME; its repository's timing table gives 18 h on MIT Supercloud for a
-   degree-2 fit): ~1e5 s / 3.2e5 evaluations ~ 0.3 s per evaluation, taken as AIME's cost;
+   issue's reading of AIME): ~1e5 s / 3.2e5 evaluations ~ 0.3 s per evaluation. That cost is
+   NOT sourced: no per-evaluation cost or CPU-hour total was found in AIME's paper or in the
+   readme files of its repository read here (docs/aime.md), so the ratio printed is against
+   this estimate and says so;
 3. ``--mcmc``: a converged emcee run of the 10-parameter problem (chain >= 50 tau) with a pool of
    ``--workers`` processes: target <= 10 min on 2 cores;
 4. ``--batch``: a converged emcee run of the batch attitude fit (11 unknowns, 45 samples at 240 s
@@ -31,7 +33,8 @@ from flybyinv.campaign.aime import aime_case, spin_data, truth_vector
 from flybyinv.invert.inertia.spin_sets import SpinModel, fit_spin
 
 AIME_SECONDS_PER_EVALUATION = 0.3
-"""AIME's cost per likelihood evaluation (s), from its published totals (module docstring)."""
+"""An ESTIMATE of AIME's cost per likelihood evaluation (s) from the issue's "tens of CPU-hours"
+(not found in AIME's own material; module docstring)."""
 
 _MODEL = {}
 
@@ -103,13 +106,15 @@ def main() -> None:
     print(_load())
     print(f"formal sigma of AIME's case (10 parameters, Fisher at the truth): {formal:.3f} s; "
           f"target <= 2 s: {'met' if formal <= 2 else 'NOT met'}")
-    print(f"one likelihood evaluation: {one * 1e3:.1f} ms; AIME's published cost "
-          f"~{AIME_SECONDS_PER_EVALUATION:.1f} s: speed-up x{AIME_SECONDS_PER_EVALUATION / one:.0f}"
-          f" per evaluation")
+    print(f"one likelihood evaluation: {one * 1e3:.1f} ms; AIME's per-evaluation cost is not "
+          f"published (not found); against the issue's 'tens of CPU-hours' read as "
+          f"~{AIME_SECONDS_PER_EVALUATION:.1f} s (an unverified estimate): "
+          f"x{AIME_SECONDS_PER_EVALUATION / one:.0f}")
     if args.mcmc:
         from multiprocessing import get_context
 
         f = fit_spin(obs, run["spin0"], x, max_step=120.0)
+        _init(obs, run["spin0"])   # the walkers' starts are checked in this process too
         from flybyinv.invert.common.posterior import sample_mcmc
 
         print(f"emcee start: {_load()}")
