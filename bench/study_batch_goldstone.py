@@ -18,7 +18,7 @@ Reported (and written to ``--out``/results.json, the summary to ``--out``/README
 * the worst trusted |error|/sigma (the target: none above 4);
 * seconds per fit (covariance and restarts included) and the start strategy's record.
 
-The CI variant is ``tests/invert/test_batch_goldstone.py`` (the first 10 seeds).
+The CI variant is ``tests/invert/inertia/test_batch_goldstone.py`` (the first 10 seeds).
 
     FLYBYINV_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python bench/study_batch_goldstone.py \
         [--draws 40] [--first 1] [--out docs/studies/batch-goldstone]
@@ -42,10 +42,10 @@ import numpy as np
 from scipy import stats
 
 from flybyinv.body.mass_model import RATIO_NAMES
-from flybyinv.campaign.study2029 import _combined
 from flybyinv.invert import invert_inertia
 from flybyinv.scenarios import load_scenario, simulate
 from flybyinv.scenarios.simulate import observe_tracking
+from flybyinv.studies.study2029 import _combined
 
 ALPHA = 1e-3
 

@@ -11,13 +11,13 @@ sampler is seeded and says it has not converged.
 import numpy as np
 import pytest
 
-from flybyinv.campaign.aime import aime_case
 from flybyinv.errors import EstimationError
 from flybyinv.invert.common.validate import observation_window
 from flybyinv.invert.inertia.batch_posterior import sample_batch
 from flybyinv.observe import NoiseModel, observe
 from flybyinv.scenarios import load_scenario
 from flybyinv.scenarios.simulate import build_scenario_body
+from flybyinv.studies.aime import aime_case
 
 WINDOW = (44160.0, 54720.0)
 

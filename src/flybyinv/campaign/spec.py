@@ -6,7 +6,7 @@ draw index, one noisy observation set is drawn and every estimator is run on it.
 checked on load; an error names it as ``section.key`` (``estimator[2].options`` for the third
 ``[[estimator]]`` table). ``builtin/*.toml`` are complete, commented examples.
 
-Seeds (design.md, "Campaigns"): draw ``(scenario s, configuration c, index d)`` uses
+Seeds (docs/design.md §11): draw ``(scenario s, configuration c, index d)`` uses
 ``SeedSequence(seed, spawn_key=(s, c, d))``; its first child draws the noise, child ``1 + k``
 feeds estimator ``k``. No seed depends on execution order or worker count.
 """
@@ -149,6 +149,21 @@ def _check_estimator(e: _Table, index: int) -> Estimator:
     method = e.string("method", None)
     if method is None:
         e.fail("method", "is required")
+    from ..invert.registry import MEASURED_METHODS
+    if method in MEASURED_METHODS:   # an estimator of instrument measurements (issue 17)
+        spec = MEASURED_METHODS[method]
+        if spec.family != family:
+            e.fail("method", f"{method!r} is a {spec.family} estimator, not {family}")
+        options = e.table.get("options", {})
+        if not isinstance(options, dict):
+            e.fail("options", f"must be a table, got {options!r}")
+        bad = sorted(set(options) - set(spec.options))
+        if bad:
+            e.fail("options", f"has unknown option {bad[0]!r} for {family} method {method!r}; "
+                   f"allowed: {', '.join(spec.options)}")
+        name = e.string("name", method)
+        return Estimator(name=name, family=family, method=method, options=dict(options),
+                         configurations=e.strings("configurations", ("*",)))
     if method not in registry:
         e.fail("method", f"must be a registered {family} estimator, one of {sorted(registry)}; "
                f"got {method!r}")

@@ -4,8 +4,9 @@ Formal sigma of the chosen parameter set, the Monte Carlo scatter with ``--draws
 forward run's spin change; Markdown by default, JSON with ``--json`` (keys ``formal_sigma.<name>``,
 ``mc_scatter.<name>``, ``forward.{period_start_h, period_end_h, period_min_h, period_max_h,
 pole_change_deg}``), and the sigma of K22, K20, K3m from spin-only data vs with the attitude and
-orbit data flybyinv fits, on the same flight (``information``; :mod:`flybyinv.campaign.
-aime_information`).
+orbit data flybyinv fits, on the same flight (``information``; :mod:`flybyinv.studies.
+aime_information`); with ``--sample`` the sampled posterior against the Gaussian and its corner
+plot (``posterior``).
 """
 
 from __future__ import annotations
@@ -16,8 +17,9 @@ from pathlib import Path
 
 
 def run(args) -> int:
-    from ..campaign.aime import aime_case, aime_reference, format_report
-    from ..campaign.aime_information import format_information, information_table
+    from ..report.corner import corner_figure, gaussian_statement
+    from ..studies.aime import aime_case, aime_reference, format_report
+    from ..studies.aime_information import format_information, information_table
 
     pole = None if args.pole_prior_deg is None else math.radians(args.pole_prior_deg)
     case_run = aime_case(args.case)
@@ -27,18 +29,28 @@ def run(args) -> int:
                          rate_prior=args.rate_prior, progress=not args.json, case_run=case_run)
     parts = [format_report(rep)]
     if args.sample:
-        from ..campaign.aime_posterior import aime_posterior, format_posterior
+        from ..studies.aime_posterior import aime_posterior, format_posterior
 
         opts = {} if args.sample_steps is None else (
             {"max_steps": args.sample_steps, "block": min(200, args.sample_steps)}
             if args.sample == "mcmc" else {"max_calls": args.sample_steps})
-        rep["posterior"] = aime_posterior(case_run, parameters=args.parameters,
-                                          method=args.sample, seed=args.seed,
-                                          convention=args.convention,
-                                          pole_likelihood=args.pole_likelihood,
-                                          stride=args.stride, sampler_options=opts,
-                                          figures=args.figures)
-        parts.append(format_posterior(rep["posterior"]))
+        post, fit = aime_posterior(case_run, parameters=args.parameters, method=args.sample,
+                                   seed=args.seed, convention=args.convention,
+                                   pole_likelihood=args.pole_likelihood, stride=args.stride,
+                                   sampler_options=opts)
+        p = fit.posterior
+        cmp = p.compare_gaussian(fit.x, fit.covariance, n_sigma=post["n_sigma"])
+        post["statement"] = gaussian_statement(cmp, converged=fit.status > 0)
+        if args.figures:
+            stem = Path(args.figures) / f"aime-{args.case}-{args.parameters}-{args.sample}-corner"
+            stem.parent.mkdir(parents=True, exist_ok=True)
+            conv = "" if fit.status > 0 else " (NOT converged)"
+            post["figures"] = [str(x) for x in corner_figure(
+                p.samples, list(fit.names), fit.x, fit.covariance, stem, seed=args.seed,
+                title=f"{rep['scenario']}, '{args.parameters}', {args.sample}{conv}: samples "
+                      f"(grey) vs Gaussian (red, 1 and 2 sigma)")]
+        rep["posterior"] = post
+        parts.append(format_posterior(post))
     if not args.no_information:
         rep["information"] = information_table(args.case, case_run=case_run)
         parts.append(format_information(rep["information"]))

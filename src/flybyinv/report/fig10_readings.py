@@ -2,7 +2,7 @@
 Fig. 10 panels.
 
 Drawing and formatting only; every number comes from
-:func:`flybyinv.campaign.fig10.fig10_results`. :func:`write_fig10_report` writes
+:func:`flybyinv.studies.fig10.fig10_results`. :func:`write_fig10_report` writes
 ``fig10-readings.md`` (the tables), ``fig10-readings.csv`` (one row per configuration, reading,
 estimator and ratio), ``fig10-readings.json`` (everything, with the per-draw errors of the two
 panels) and ``fig10-readings.png/.pdf`` (Fig. 10 for the literal and the matching reading).
@@ -25,7 +25,7 @@ from .figures import plt
 _TEX = {"Iyy/Ixx": r"$I_{yy}/I_{xx}$", "Izz/Ixx": r"$I_{zz}/I_{xx}$",
         "Ixy/Ixx": r"$I_{xy}/I_{xx}$", "Ixz/Ixx": r"$I_{xz}/I_{xx}$",
         "Iyz/Ixx": r"$I_{yz}/I_{xx}$"}
-LAW_WORDS = {"per-component": "omega noise per component (design.md)",
+LAW_WORDS = {"per-component": "omega noise per component (docs/design.md §9)",
              "vector-norm": "omega noise on the error vector's norm",
              "magnitude": "omega noise on the norm of omega only (direction exact)",
              "from-attitude": "omega differenced from the noisy attitude"}
