@@ -45,7 +45,7 @@ def aime_posterior(case_run, *, parameters="aime", method="mcmc", seed=0, conven
     names = list(f.names)
     out = {"method": method, "parameters": parameters, "seed": int(seed),
            "stride": int(stride), "n_data_samples": int(obs.t.size), "status": int(f.status),
-           "message": f.message, "n_eff": float(p.n_eff), "n_calls": int(p.n_calls),
+           "message": p.message if f.status > 0 else f.message, "n_eff": float(p.n_eff), "n_calls": int(p.n_calls),
            "wall_time_s": float(p.wall_time), "names": names,
            "ls_solution": dict(zip(names, f.x.tolist())),
            "formal_sigma": {n: float(f.sigma[n]) for n in names},
