@@ -105,8 +105,8 @@ def test_campaign_store_repr_counts_draws_without_dumping_rows(tmp_path):
 def test_reproduction_settings_table_reads_every_setting():
     from dataclasses import fields
 
-    from flybyinv.studies import ReproduceSettings
     from flybyinv.report.reproduction import settings_markdown
+    from flybyinv.studies import ReproduceSettings
 
     settings = ReproduceSettings.quick(shape_file="apophis.obj", shape_units="km")
     lines = settings_markdown(settings)
