@@ -50,12 +50,16 @@ def _check(run, path, reference, chunk):
     assert run.ran == 2 * DRAWS and sum(run.chunks) == 2 * DRAWS
     if chunk == 7:  # 9 draws per configuration: 7 + 2, never across configurations
         assert run.chunks == (7, 2, 7, 2)
-    if chunk is None:  # automatic: one-draw probes first, then blocks from the measured time
+    if chunk == "auto":  # one-draw probes first, then blocks from the measured time
+        assert run.chunks[0] == 1 and max(run.chunks) > 1, run.chunks
+    if chunk is None and run.executor != "dask":  # the pool's default: a draw per task, so
+        assert run.chunks == (1,) * (2 * DRAWS)     # an interrupt loses no finished draw
+    if chunk is None and run.executor == "dask":  # Dask's default: "auto"
         assert run.chunks[0] == 1 and max(run.chunks) > 1, run.chunks
     assert store_content(path) == reference  # every column but wall_s / finished_utc
 
 
-@pytest.mark.parametrize("chunk", [1, 7, None])
+@pytest.mark.parametrize("chunk", [1, 7, "auto", None])
 def test_pool_store_is_the_same_for_any_chunk(cheap, one_per_task, tmp_path, chunk, pool):
     run = run_campaign(cheap, tmp_path / "pool.sqlite", executor=pool, progress=False,
                        chunk=chunk)
@@ -86,7 +90,7 @@ def test_dask_store_is_the_same_for_any_chunk(cheap, one_per_task, tmp_path):
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
-        for chunk in (1, 7, None):
+        for chunk in (1, 7, None):   # None: the default, auto on Dask
             path = tmp_path / f"dask-{chunk}.sqlite"
             run = run_campaign(cheap, path, executor=client, progress=False, chunk=chunk)
             assert run.executor == "dask"

@@ -112,9 +112,12 @@ def run_campaign(campaign, store, *, executor=None, workers: int | None = None,
     max_draws : int, optional
         Stop after this many new draws (the rest stay missing; a rerun continues).
     chunk : int or "auto", optional
-        Draws of one configuration per executor task (default "auto": about
-        ``chunk_target_s`` seconds of work per task from the draws' measured time;
-        :mod:`flybyinv.campaign.chunking`). The store is the same for any chunking.
+        Draws of one configuration per executor task. "auto": about ``chunk_target_s``
+        seconds of work per task from the draws' measured time. Default (None): one draw per task on
+        the local pool (its per-task cost is < 0.5 % of a draw, and a finished draw is stored
+        at once), "auto" on Dask (the draws of a
+        chunk reach the store when it returns: ``--chunk 1`` there if an interrupt must lose
+        nothing); :mod:`flybyinv.campaign.chunking`. The store is the same for any chunking.
     chunk_target_s : float
         Seconds per task the automatic chunk size aims at.
 
@@ -131,6 +134,7 @@ def run_campaign(campaign, store, *, executor=None, workers: int | None = None,
     from .crb_scan import crb_rows
 
     t_start = time.perf_counter()
+    by_executor = chunk is None     # the default: chosen by the executor below
     chunk = check_chunk(chunk)
     if not (isinstance(chunk_target_s, (int, float)) and not isinstance(chunk_target_s, bool)
             and chunk_target_s > 0):
@@ -179,6 +183,10 @@ def run_campaign(campaign, store, *, executor=None, workers: int | None = None,
             elif truths:
                 runner = get_executor(runner.executor, truths=truths)
                 runner.owned = True
+            if by_executor and runner.kind != "dask":
+                # a local pool costs ~0.5 ms a task (< 0.5 % of a draw): one draw per task,
+                # so an interrupt loses no finished draw; Dask (~10 ms a task) chunks
+                chunk = 1
             planner = ChunkPlanner(payloads, runner.workers, chunk, chunk_target_s)
             pending: set = set()
             label = progress if isinstance(progress, str) else f"campaign {campaign.name}"

@@ -16,7 +16,7 @@ def run(args) -> int:
     r = run_campaign(campaign, args.store, workers=args.workers, scheduler=args.scheduler,
                      force=args.force, progress=not args.quiet,
                      scheduler_timeout=args.scheduler_timeout,
-                     chunk=None if args.chunk in (None, "auto") else _chunk(args.chunk))
+                     chunk=args.chunk if args.chunk in (None, "auto") else _chunk(args.chunk))
     print(f"campaign {campaign.name!r}: {r.ran} draws run, {r.skipped} already stored, "
           f"{r.total} in all ({r.executor}, {r.workers} workers, {r.wall_s:.1f} s); store "
           f"{r.store}")
@@ -47,8 +47,9 @@ def configure(sub) -> None:
     s.add_argument("--scheduler-timeout", type=float, default=10.0, metavar="S",
                    help="seconds to wait for the Dask scheduler (default 10)")
     s.add_argument("--chunk", metavar="N|auto", help="draws of one configuration per task "
-                   "(default auto: ~5 s of work per task from the measured draw time; the "
-                   "store is the same for any chunk)")
+                   "(auto: ~5 s of work per task from the measured draw time; default: 1 on the "
+                   "local pool, so an interrupt loses no finished draw, auto on Dask; the store "
+                   "is the same for any chunk)")
     s.add_argument("--draws", type=int, help="draws per configuration (overrides the file; a "
                    "different number makes a different campaign definition)")
     s.add_argument("--force", action="store_true", help="discard a store that holds another "
