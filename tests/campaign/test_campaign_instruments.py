@@ -7,36 +7,20 @@ import sqlite3
 
 import numpy as np
 import pytest
+from _short_radar import END, short_radar_toml
 
 from flybyinv.campaign.run import run_campaign
 from flybyinv.campaign.spec import parse_campaign
 from flybyinv.errors import CampaignError
-from flybyinv.scenarios.schema import BUILTIN_DIR
 
-END = 39600.0
 BASE = {"radar_delay_us": 0.2, "radar_doppler_hz": 0.1, "astrometry_arcsec": 0.05,
         "astrometry_night_arcsec": 0.02}
-
-
-def short_radar(tmp):
-    """apophis-2029-radar on 11 h at 60 s (two astrometry nights, the first Goldstone pass)."""
-    text = (BUILTIN_DIR / "apophis-2029-radar.toml").read_text()
-    for old, new in (("n_points = 20000", "n_points = 1000"),
-                     ("duration = 122400.0", f"duration = {END}"),
-                     ("output_step = 5.0", "output_step = 60.0"),
-                     ("cadence = 5.0 ", "cadence = 60.0 "),
-                     ("window = [0.0, 122400.0]", f"window = [0.0, {END}]")):
-        assert old in text, old
-        text = text.replace(old, new)
-    p = tmp / "radar-short.toml"
-    p.write_text(text)
-    return p
 
 
 def campaign(tmp, factors=(1.0, 10.0), draws=3):
     return parse_campaign({
         "campaign": {"name": "instruments", "seed": 7, "draws": draws,
-                     "scenarios": [str(short_radar(tmp))]},
+                     "scenarios": [str(short_radar_toml(tmp))]},
         "observation": {"cadence": 600.0, "window": [0.0, END]},
         "estimator": [{"family": "com_offset", "method": "joint-measured"}],
         "configuration": [{"name": f"x{f:g}", "noise": "none",
@@ -73,7 +57,7 @@ def test_bad_instrument_axis_names_the_field(tmp_path):
     with pytest.raises(CampaignError, match=r"configuration\[0\].instruments.*unknown "
                                             r"instrument axis 'radar_delay_ns'"):
         parse_campaign({
-            "campaign": {"name": "x", "draws": 1, "scenarios": [str(short_radar(tmp_path))]},
+            "campaign": {"name": "x", "draws": 1, "scenarios": [str(short_radar_toml(tmp_path))]},
             "estimator": [{"family": "com_offset", "method": "joint-measured"}],
             "configuration": [{"name": "a", "instruments": {"radar_delay_ns": 200.0}}]},
             source="test")

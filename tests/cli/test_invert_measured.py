@@ -9,25 +9,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _short_radar import END, short_radar_toml
 
 from flybyinv.cli import main
-from flybyinv.scenarios.schema import BUILTIN_DIR
-
-END = 39600.0
-
-
-def short_radar_toml(tmp: Path) -> Path:
-    text = (BUILTIN_DIR / "apophis-2029-radar.toml").read_text()
-    for old, new in (("n_points = 20000", "n_points = 1000"),
-                     ("duration = 122400.0", f"duration = {END}"),
-                     ("output_step = 5.0", "output_step = 60.0"),
-                     ("cadence = 5.0 ", "cadence = 60.0 "),
-                     ("window = [0.0, 122400.0]", f"window = [0.0, {END}]")):
-        assert old in text, old
-        text = text.replace(old, new)
-    p = tmp / "radar-short.toml"
-    p.write_text(text)
-    return p
 
 
 @pytest.fixture(scope="module")
