@@ -4,6 +4,8 @@ as the a-priori orbit, on a short arc of ``apophis-2029-radar`` (its own trackin
 precision; 1000 mass points, 60 s output, 11 h from the scenario's epoch: two astrometry nights
 and the first Goldstone pass after perigee)."""
 
+import contextlib
+import io
 import json
 from pathlib import Path
 
@@ -12,6 +14,7 @@ import pytest
 from _short_radar import END, short_radar_toml
 
 from flybyinv.cli import main
+from flybyinv.scenarios.schema import BUILTIN_DIR
 
 
 @pytest.fixture(scope="module")
@@ -79,3 +82,35 @@ def test_a_mix_that_cannot_determine_a_quantity_is_refused(runs, capsys):
                "--body", str(run / "truth.json")])
     err = capsys.readouterr().err
     assert rc == 2 and "a-priori orbit" in err
+
+
+def test_plan_files_with_defaults_choose_the_degree_the_data_need(tmp_path):
+    """apophis-2029-plan cut to 11 h (radar, astrometry, photometry, landmark imaging, attitude
+    samples), noisy, through `flybyinv invert` with no method flags: the degree-2 attitude fit is
+    rejected by its own fit statistics (a 1000-point truth flown with degree-4 dynamics; binned
+    p ~ 1e-27 measured), so the default `auto` refits at degree 3, which is accepted, and the
+    ratios are within 4 sigma (a Gaussian's 4-sigma band: 6e-5 per component by chance)."""
+    text = (BUILTIN_DIR / "apophis-2029-plan.toml").read_text()
+    for old, new in (("n_points = 20000", "n_points = 1000"),
+                     ("duration = 122400.0", f"duration = {END}"),
+                     ("output_step = 5.0", "output_step = 60.0"),
+                     ("cadence = 5.0 ", "cadence = 60.0 "),
+                     ("window = [0.0, 122400.0]", f"window = [0.0, {END}]")):
+        assert old in text, old
+        text = text.replace(old, new)
+    (tmp_path / "plan.toml").write_text(text)
+    run = tmp_path / "run"
+    assert main(["simulate", str(tmp_path / "plan.toml"), "--out", str(run), "--seed", "2"]) == 0
+    files = [str(run / f) for f in ("measurements.psv", "lightcurves.ecsv", "images.ecsv",
+                                    "observations_attitude.ecsv")]
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        rc = main(["invert", *files, "--apriori-orbit", str(run / "trajectory.bsp"), "--body",
+                   str(run / "truth.json"), "--com-option", "std_max_frac=0.5", "--json"])
+    d = json.loads(buf.getvalue())
+    inertia = d["inertia"]
+    choice = inertia["meta"]["torque_degree_choice"]
+    assert choice["degree2_status"] == -5 and choice["degree3_status"] == 1, choice
+    assert rc == 0 and inertia["trusted"] and d["com_offset"]["trusted"]
+    z = (np.array(inertia["x"]) - np.array(inertia["truth"])) / np.array(inertia["sigma"])
+    assert np.all(np.abs(z) < 4), z

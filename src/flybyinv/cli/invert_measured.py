@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FlybyinvError
+from ..invert.common.trust import STATUS_MODEL_REJECTED
 
 POSITION_KINDS = ("radar_delay", "radar_doppler", "optical_astrometry")
 ATTITUDE_KINDS = ("photometry", "landmark_imaging")
@@ -306,9 +307,22 @@ def run_measured(args, inertia_options: dict, com_options: dict) -> tuple:
         t0 = float(np.min(np.concatenate(t_all)))
         start, start_source = _spin_start(args, attitude, t0, bounds_body.normalised_ratios)
         opts = {k: v for k, v in inertia_options.items() if k != "moments3"}
-        m3 = inertia_options.get("moments3", False)
+        m3 = inertia_options.get("moments3", "auto")
         est = batch_measured(att_meas, orbit=com, start=start, attitude=attitude,
                              truth=ratios_truth, moments3=m3 is True, **opts)
+        if m3 == "auto":
+            # degree 2 first; when its fit statistics reject the model (status -5: a torque
+            # term missing) the degree-3 fit, kept if it is accepted (on the 11 h plan arc:
+            # binned p 2e-27 at degree 2, status 1 and ratios within 1 sigma at degree 3)
+            choice = {"rule": "auto: degree 2, degree 3 when degree 2 is rejected",
+                      "degree2_status": est.status, "degree2_message": est.message}
+            if est.status == STATUS_MODEL_REJECTED:
+                est3 = batch_measured(att_meas, orbit=com, start=start, attitude=attitude,
+                                      truth=ratios_truth, moments3=True, **opts)
+                choice.update(degree3_status=est3.status, degree3_message=est3.message)
+                if est3.status > 0:
+                    est = est3
+            est.meta["torque_degree_choice"] = choice
         est.meta["start_source"] = start_source
         est.meta.update(provenance)
         inertia_route = ("batch_measured on " + " + ".join(
@@ -359,7 +373,8 @@ def run(args) -> int:
     com_options = _only(parse_options(args.com_option, "--com-option"), _JOINT_OPTIONS,
                         "--com-option", "joint_measured")
     if args.moments3 is not None:
-        inertia_options.setdefault("moments3", args.moments3 == "on")
+        inertia_options.setdefault("moments3", {"on": True, "off": False,
+                                                "auto": "auto"}[args.moments3])
     if args.method not in ("batch", None):
         raise FlybyinvError(f"--method {args.method!r}: with instrument files the inertia comes "
                             "from the batch fits (--method batch)")
