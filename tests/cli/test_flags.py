@@ -233,7 +233,7 @@ def test_invert_exit_code_at_a_bound(perigee_run, capsys, monkeypatch):
 
 @covers("reproduce", "--out", "--full", "--shape", "--units", "--scale-to", "--seed")
 def test_reproduce_flags_reach_the_settings(tmp_path, capsys, monkeypatch, data_dir):
-    from flybyinv import campaign, report
+    from flybyinv import report, studies
 
     seen = {}
 
@@ -241,7 +241,7 @@ def test_reproduce_flags_reach_the_settings(tmp_path, capsys, monkeypatch, data_
         seen.update(out=out, settings=settings)
         return []
 
-    monkeypatch.setattr(campaign, "reproduce", fake_reproduce)
+    monkeypatch.setattr(studies, "reproduce", fake_reproduce)
     monkeypatch.setattr(report, "write_reproduction_report",
                         lambda r, s, out: {"report": "r.md", "results": "r.json", "figures": []})
     assert main(["reproduce", "--out", str(tmp_path / "rep"), "--full", "--shape",
@@ -313,3 +313,20 @@ def test_invert_linear_bounds_the_octupole_from_the_body(perigee_run, capsys):
     assert bound == pytest.approx(own + 0.5 * 5 / 32 * radius, abs=1e-3)  # rounded to 1 mm
     assert rc == 1 and out["inertia"]["status"] == -6
     assert any("octupole within" in w["message"] for w in out["run"]["warnings"])
+
+
+@covers("invert", "--spin-start", "--apriori-orbit")
+def test_invert_instrument_flags_refuse_what_they_cannot_use(perigee_run, capsys, tmp_path):
+    # the instrument-file path's flags (run end to end in test_invert_measured.py): a spin
+    # start given with state files only, an a-priori orbit that is not an SPK kernel -- each a
+    # one-line error naming the flag, exit 2
+    obs = str(perigee_run / "observations.ecsv")
+    body = str(perigee_run / "truth.json")
+    assert main(["invert", obs, "--body", body, "--spin-start", "{}"]) == 2
+    err = capsys.readouterr().err
+    assert "--spin-start" in err and "Traceback" not in err
+    bad = tmp_path / "orbit.bsp"
+    bad.write_text("not a kernel\n")
+    assert main(["invert", obs, "--body", body, "--apriori-orbit", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--apriori-orbit" in err and "Traceback" not in err, err

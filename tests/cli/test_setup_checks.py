@@ -141,18 +141,18 @@ def test_perigee_is_named_only_when_the_run_passes_it(tmp_path, capsys, short_to
 
 
 def test_reproduce_checks_its_shape_first(tmp_path, capsys, monkeypatch, data_dir):
-    from flybyinv import campaign
+    from flybyinv import studies
 
     def never(*a, **k):
         raise AssertionError("reproduce must not start before --shape is checked")
 
-    monkeypatch.setattr(campaign, "reproduce", never)
+    monkeypatch.setattr(studies, "reproduce", never)
     assert main(["reproduce", "--out", str(tmp_path / "r"), "--shape",
                  str(tmp_path / "missing.obj")]) == 2
     assert "missing.obj" in capsys.readouterr().err
 
     ran = []
-    monkeypatch.setattr(campaign, "reproduce", lambda *a, **k: ran.append(1) or [])
+    monkeypatch.setattr(studies, "reproduce", lambda *a, **k: ran.append(1) or [])
     from flybyinv import report
     monkeypatch.setattr(report, "write_reproduction_report",
                         lambda r, s, out: {"report": "r.md", "results": "r.json", "figures": []})
