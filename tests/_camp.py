@@ -40,3 +40,15 @@ def cli(*args, timeout=300, check=False):
                           capture_output=True, text=True, timeout=timeout, check=check)
 
 
+
+
+def stored_draws(store) -> int:
+    """Draws in the store now (0 before it exists), read while a campaign may be writing."""
+    try:
+        con = sqlite3.connect(str(store), timeout=1)
+        try:
+            return con.execute("SELECT COUNT(*) FROM draws").fetchone()[0]
+        finally:
+            con.close()
+    except sqlite3.Error:  # not created yet
+        return 0

@@ -11,9 +11,10 @@ END = 39600.0
 """End of the cut arc (s)."""
 
 
-def short_radar_toml(tmp: Path) -> Path:
-    """The cut scenario written to ``tmp/radar-short.toml`` (1000 mass points)."""
-    text = (BUILTIN_DIR / "apophis-2029-radar.toml").read_text()
+def short_radar_toml(tmp: Path, scenario: str = "apophis-2029-radar") -> Path:
+    """The built-in ``scenario`` (apophis-2029-radar, or apophis-2029-plan: the same arc and
+    sampling lines) cut as above, written to ``tmp/<scenario>-short.toml`` (1000 mass points)."""
+    text = (BUILTIN_DIR / f"{scenario}.toml").read_text()
     for old, new in (("n_points = 20000", "n_points = 1000"),
                      ("duration = 122400.0", f"duration = {END}"),
                      ("output_step = 5.0", "output_step = 60.0"),
@@ -21,6 +22,6 @@ def short_radar_toml(tmp: Path) -> Path:
                      ("window = [0.0, 122400.0]", f"window = [0.0, {END}]")):
         assert old in text, old
         text = text.replace(old, new)
-    p = Path(tmp) / "radar-short.toml"
+    p = Path(tmp) / f"{scenario}-short.toml"
     p.write_text(text)
     return p

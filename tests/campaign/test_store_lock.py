@@ -6,13 +6,12 @@ from __future__ import annotations
 
 import os
 import signal
-import sqlite3
 import subprocess
 import sys
 import time
 
 import pytest
-from _camp import SRC, TINY, cli
+from _camp import SRC, TINY, cli, stored_draws
 
 from flybyinv.campaign.analysis import summarise
 from flybyinv.campaign.store import open_store
@@ -42,15 +41,6 @@ def test_a_second_writer_is_refused_naming_the_store_and_the_holder(tiny, tmp_pa
     open_store(store, tiny).close()  # free again
 
 
-def _draws(store) -> int:
-    try:
-        con = sqlite3.connect(str(store), timeout=1)
-        try:
-            return con.execute("SELECT COUNT(*) FROM draws").fetchone()[0]
-        finally:
-            con.close()
-    except sqlite3.Error:  # not created yet
-        return 0
 
 
 def test_two_campaigns_on_one_store_a_report_meanwhile_and_a_killed_holder(tiny, tmp_path):
@@ -67,9 +57,9 @@ def test_two_campaigns_on_one_store_a_report_meanwhile_and_a_killed_holder(tiny,
                              stderr=subprocess.PIPE)
     try:
         deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and first.poll() is None and _draws(store) < 1:
+        while time.monotonic() < deadline and first.poll() is None and stored_draws(store) < 1:
             time.sleep(0.05)
-        assert first.poll() is None and _draws(store) >= 1, "the first campaign must be writing"
+        assert first.poll() is None and stored_draws(store) >= 1, "the first campaign must be writing"
         second = cli(*args)
         assert second.returncode == 2, (second.stdout, second.stderr)
         err = second.stderr.strip()

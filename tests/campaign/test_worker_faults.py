@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import os
 import signal
-import sqlite3
 import subprocess
 import sys
 import threading
@@ -14,20 +13,9 @@ import time
 
 import psutil
 import pytest
-from _camp import SRC, TINY, store_content
+from _camp import SRC, TINY, store_content, stored_draws
 
 from flybyinv.campaign.run import run_campaign
-
-
-def _draws(store) -> int:
-    try:
-        con = sqlite3.connect(str(store), timeout=1)
-        try:
-            return con.execute("SELECT COUNT(*) FROM draws").fetchone()[0]
-        finally:
-            con.close()
-    except sqlite3.Error:  # not created yet
-        return 0
 
 
 def test_pool_workers_die_with_a_killed_campaign(tmp_path):
@@ -42,7 +30,7 @@ def test_pool_workers_die_with_a_killed_campaign(tmp_path):
     kids = []
     try:
         deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and proc.poll() is None and _draws(store) < 1:
+        while time.monotonic() < deadline and proc.poll() is None and stored_draws(store) < 1:
             time.sleep(0.05)
         kids = psutil.Process(proc.pid).children(recursive=True)
         assert proc.poll() is None and len(kids) >= 2, "the pool must be working"
@@ -86,9 +74,9 @@ def test_a_lost_dask_worker_and_its_scattered_truth_are_replaced(reference_store
         thread = threading.Thread(target=campaign)
         thread.start()
         deadline = time.monotonic() + 120
-        while thread.is_alive() and time.monotonic() < deadline and _draws(store) < 1:
+        while thread.is_alive() and time.monotonic() < deadline and stored_draws(store) < 1:
             time.sleep(0.02)
-        at_kill = _draws(store)
+        at_kill = stored_draws(store)
         os.kill(victim, signal.SIGKILL)
         thread.join(timeout=240)
         assert not thread.is_alive()

@@ -14,7 +14,6 @@ import pytest
 from _short_radar import END, short_radar_toml
 
 from flybyinv.cli import main
-from flybyinv.scenarios.schema import BUILTIN_DIR
 
 
 @pytest.fixture(scope="module")
@@ -90,17 +89,9 @@ def test_plan_files_with_defaults_choose_the_degree_the_data_need(tmp_path):
     rejected by its own fit statistics (a 1000-point truth flown with degree-4 dynamics; binned
     p ~ 1e-27 measured), so the default `auto` refits at degree 3, which is accepted, and the
     ratios are within 4 sigma (a Gaussian's 4-sigma band: 6e-5 per component by chance)."""
-    text = (BUILTIN_DIR / "apophis-2029-plan.toml").read_text()
-    for old, new in (("n_points = 20000", "n_points = 1000"),
-                     ("duration = 122400.0", f"duration = {END}"),
-                     ("output_step = 5.0", "output_step = 60.0"),
-                     ("cadence = 5.0 ", "cadence = 60.0 "),
-                     ("window = [0.0, 122400.0]", f"window = [0.0, {END}]")):
-        assert old in text, old
-        text = text.replace(old, new)
-    (tmp_path / "plan.toml").write_text(text)
+    plan = short_radar_toml(tmp_path, "apophis-2029-plan")
     run = tmp_path / "run"
-    assert main(["simulate", str(tmp_path / "plan.toml"), "--out", str(run), "--seed", "2"]) == 0
+    assert main(["simulate", str(plan), "--out", str(run), "--seed", "2"]) == 0
     files = [str(run / f) for f in ("measurements.psv", "lightcurves.ecsv", "images.ecsv",
                                     "observations_attitude.ecsv")]
     buf = io.StringIO()
