@@ -53,6 +53,17 @@ def frozen_strings(name: str, value, n: int) -> np.ndarray:
     return a
 
 
+def session_groups(station, session) -> np.ndarray:
+    """(n,) integer group of a common error per (station, session) pair -- an observing night,
+    a photometric session; -1 where ``session`` is negative (no common error)."""
+    out = np.full(len(station), -1)
+    keys: dict = {}
+    for k, (s, g) in enumerate(zip(station, session, strict=True)):
+        if g >= 0:
+            out[k] = keys.setdefault((s, int(g)), len(keys))
+    return out
+
+
 def epoch_time(model: ObservationModel):
     """The model's epoch as an astropy Time (TDB); an error when the record has none."""
     from astropy.time import Time

@@ -50,6 +50,7 @@ from .base import (
     epoch_time,
     frozen_strings,
     register_model,
+    session_groups,
 )
 from .observatories import resolve_stations
 
@@ -124,12 +125,7 @@ class OpticalAstrometry(Measurements):
 
     def groups(self) -> np.ndarray:
         """(n,) integer group of the night's common error: one per (station, night); -1 none."""
-        out = np.full(len(self), -1)
-        keys = {}
-        for k, (s, g) in enumerate(zip(self.station, self.night, strict=True)):
-            if g >= 0:
-                out[k] = keys.setdefault((s, int(g)), len(keys))
-        return out
+        return session_groups(self.station, self.night)
 
     def whitener(self, floor=None):
         from ..whitening import BlockWhitener

@@ -53,6 +53,7 @@ from .base import (
     epoch_time,
     frozen_strings,
     register_model,
+    session_groups,
 )
 from .lighttime import C_LIGHT
 from .observatories import resolve_stations
@@ -119,12 +120,7 @@ class Photometry(Measurements):
 
     def groups(self) -> np.ndarray:
         """(n,) integer group of the common zero-point error: one per (station, session)."""
-        out = np.full(len(self), -1)
-        keys = {}
-        for k, (s, g) in enumerate(zip(self.station, self.session, strict=True)):
-            if g >= 0:
-                out[k] = keys.setdefault((s, int(g)), len(keys))
-        return out
+        return session_groups(self.station, self.session)
 
     def whitener(self, floor=None):
         from ..whitening import BlockWhitener
