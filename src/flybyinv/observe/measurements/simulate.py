@@ -220,16 +220,8 @@ def observe_measurements(trajectory, com_offset, tracks, *, rng=None, epoch=None
                 values.append(m.with_values(f + s * z, np.full(t.size, s)))
             out[track.name] = values
             continue
-        parts = []
-        for code in track.stations:
-            keep = _visible(trajectory, idx, [stations[code]], track, epoch)
-            parts += [(int(i), code) for i in idx[keep]]
-        if not parts:
-            raise TrackingError(f"track {track.name!r}: no observatory of {track.stations} sees "
-                                "the body at night above its mask")
-        parts.sort()
-        k = np.array([p[0] for p in parts])
-        codes = np.array([p[1] for p in parts])
+        from .simulate_attitude import night_samples
+        k, codes = night_samples(trajectory, idx, track, stations, epoch, _visible)
         t = round_to_utc(trajectory.t[k], ep)
         state, _, _ = true_state(trajectory, com_offset, k, t, base.gm)
         lon = np.array([stations[c].longitude_deg for c in codes])

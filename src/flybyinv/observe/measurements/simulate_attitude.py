@@ -98,11 +98,10 @@ def spacecraft_positions(spec, t) -> np.ndarray:
     return CubicSpline(tab[:, 0], tab[:, 1:])(t)
 
 
-def observe_photometry(trajectory, track, stations, base_model, idx, state_at, visible, *,
-                       gen, z_scale, shape, extra):
-    """The :class:`Photometry` of one track (module docstring); ``visible(trajectory, idx,
-    stations, track, epoch)``: the mask of the samples a station sees (at night)."""
-    epoch = base_model.epoch
+def night_samples(trajectory, idx, track, stations, epoch, visible):
+    """``(k, codes)``: the sample indices of ``idx`` each observatory of ``track`` sees (at
+    night, above its mask: ``visible(trajectory, idx, [station], track, epoch)``), in time
+    order, with the observing station's code; TrackingError naming the track when none does."""
     parts = []
     for code in track.stations:
         keep = visible(trajectory, idx, [stations[code]], track, epoch)
@@ -111,8 +110,15 @@ def observe_photometry(trajectory, track, stations, base_model, idx, state_at, v
         raise TrackingError(f"track {track.name!r}: no observatory of {track.stations} sees "
                             "the body at night above its mask")
     parts.sort()
-    k = np.array([p[0] for p in parts])
-    codes = np.array([p[1] for p in parts])
+    return np.array([p[0] for p in parts]), np.array([p[1] for p in parts])
+
+
+def observe_photometry(trajectory, track, stations, base_model, idx, state_at, visible, *,
+                       gen, z_scale, shape, extra):
+    """The :class:`Photometry` of one track (module docstring); ``visible(trajectory, idx,
+    stations, track, epoch)``: the mask of the samples a station sees (at night)."""
+    epoch = base_model.epoch
+    k, codes = night_samples(trajectory, idx, track, stations, epoch, visible)
     t = trajectory.t[k]                     # light-time corrected epochs: the samples themselves
     state = state_at(k, t)
     ep = epoch_time(base_model)
