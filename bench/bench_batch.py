@@ -100,7 +100,7 @@ def _window(sim, window, draws, agree):
     g = new.meta["step_grid"]
     print(f"  step grid (new): {g['steps']} steps, largest {g['largest_step_s']:.0f} s, "
           f"kappa {g['kappa']}, whitened error norm {g['error_norm']:.2g} (tol {g['tol']}); "
-          f"torque degree {new.meta['torque_degree']}, start '{new.meta['start']}'")
+          f"torque degree {new.torque_degree}, start '{new.meta['start']}'")
     print(f"  seconds per fit incl. covariance (mean of {draws}): baseline {t_old:.2f} s, "
           f"new {t_new:.2f} s; speed-up {t_old / t_new:.1f}x (same run)")
     if agree:
@@ -153,7 +153,7 @@ def _goldstone(draws):
         rows.append((t_old, t_new, old.status, new.status))
         print(f"  draw {seed:2d}: old start {t_old:5.2f} s (status {old.status:2d}, "
               f"{old.meta['propagations']:2d} propagations), staged {t_new:5.2f} s (status "
-              f"{new.status:2d}, degree {new.meta['torque_degree']}, {n2} degree-2 starts, "
+              f"{new.status:2d}, degree {new.torque_degree}, {n2} degree-2 starts, "
               f"{st.get('propagations_total')} propagations, max |error|/sigma {z:.2f})",
               flush=True)
     t_old = float(np.mean([r[0] for r in rows]))
@@ -197,7 +197,7 @@ def _solver(sim, draws):
         dx.append(np.max(np.abs(b.x - a.x) / sa))
         ds.append(np.max(np.abs(sb / sa - 1)))
         print(f"  draw {seed:2d}: LM {ta:.3f} s, Gauss-Newton {tb:.3f} s (degree "
-              f"{b.meta['torque_degree']}, {b.meta['propagations']} propagations in the last "
+              f"{b.torque_degree}, {b.meta['propagations']} propagations in the last "
               f"degree's fit vs {a.meta['propagations']}); |dx| {dx[-1]:.1e} sigma", flush=True)
     lm, gn = float(np.median(t_lm)), float(np.median(t_gn))
     print(f"  solver, 40,000 s window, {draws} draws (median s per fit incl. covariance): LM "

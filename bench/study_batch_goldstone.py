@@ -126,12 +126,12 @@ def main():
         rows.append({"seed": seed, "status": int(est.status), "message": est.message,
                      "x": np.asarray(est.x).tolist(), "error_over_sigma": z.tolist(),
                      "mahalanobis": float(d @ np.linalg.solve(est.covariance, d)),
-                     "torque_degree": est.meta["torque_degree"], "seconds": dt,
+                     "torque_degree": est.torque_degree, "seconds": dt,
                      "fallback": st.get("fallback"),
                      "degree2_starts": len(st.get("degree2", {}).get("starts", [])),
                      "propagations": st.get("propagations_total"),
                      "rule": est.meta.get("torque_degree_rule")})
-        print(f"seed {seed:3d}: status {est.status:2d}, degree {est.meta['torque_degree']}, "
+        print(f"seed {seed:3d}: status {est.status:2d}, degree {est.torque_degree}, "
               f"{dt:5.2f} s, error/sigma {np.array2string(z, precision=2)}", flush=True)
     s = summarise(rows, truth)
     out.mkdir(parents=True, exist_ok=True)

@@ -41,7 +41,7 @@ def one(seed: int, work: Path) -> dict:
         z = (np.array(est["x"]) - np.array(est["truth"])) / sigma
         out[fam] = {"method": est["method"], "trusted": est["trusted"], "status": est["status"],
                     "z": z.tolist(), "sigma": sigma.tolist(),
-                    "torque_degree": est["meta"].get("torque_degree")}
+                    "torque_degree": est.get("torque_degree")}
     return out
 
 

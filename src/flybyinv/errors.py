@@ -95,7 +95,7 @@ class EstimateWarning(UserWarning):
     """An estimate came back but should not be trusted as it stands: the optimiser stopped at a
     bound of its search box (the truth may lie outside; widen the box named in the message), the
     fit statistics reject the model, or a predicted bias exceeds the stated fraction of sigma.
-    The estimate's ``status`` is negative and ``meta['flags']`` says which check fired."""
+    The estimate's ``status`` is negative and ``flags`` says which check fired."""
 
 
 class PlausibilityWarning(UserWarning):

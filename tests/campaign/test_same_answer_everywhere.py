@@ -61,7 +61,7 @@ def test_campaign_api_and_cli_agree(draw, tmp_path, capsys):
                   rng=np.random.default_rng(seeds[0]))
     api = invert_com_offset(obs, method="joint", bounds=truth["bounds"],
                             rng=np.random.default_rng(seeds[1]))
-    assert api.meta["force_model"] == "earth_j2" and api.meta["force_model_source"] == "data"
+    assert api.force_model == "earth_j2" and api.meta["force_model_source"] == "data"
     # the joint fit is deterministic (no random start): bit-for-bit the same numbers
     np.testing.assert_array_equal(api.x, stored["x"])
     assert api.status == stored["status"]

@@ -146,22 +146,35 @@ def test_invert_both_and_json(scipy_far, flyby_body):
 
 
 def test_registry_plugs_in_new_method(scipy_perigee):
+    # a new estimator plugs in with its options class; the front end builds and checks the
+    # options, the engine gets the object, and the estimate records it
     calls = {}
 
-    def engine(win, *, gm, truth, gen, seed, order=4, scale=1.0):
-        calls.update(n=win.t.size, order=order, scale=scale)
+    @inv.options_class
+    class DummyOptions(inv.EstimatorOptions):
+        """Options of the dummy estimator."""
+
+        method = "dummy"
+        order: int = inv.option(4, "int", "stencil order")
+        scale: float = inv.option(1.0, "float", "a scale", check=inv.options.real(positive=True))
+
+    def engine(win, *, gm, truth, gen, seed, options):
+        calls.update(n=win.t.size, order=options.order, scale=options.scale)
         return InertiaEstimate(x=np.ones(5), fitness=0.0, nit=0, nfev=0, wall_time=0.0,
                                method="dummy", seed=seed, status=1, message="ok",
                                history_x=np.ones((1, 5)), history_f=np.zeros(1))
 
-    inv.register_inertia_method("dummy", engine, lambda options, truth: None,
-                                uses_stencil=True)
+    inv.register_inertia_method("dummy", engine, DummyOptions, uses_stencil=True)
     try:
         est = invert_inertia(scipy_perigee, method="dummy", window=(0.0, 100.0), scale=2.0,
                              rng=3)
         assert calls == {"n": 21, "order": 4, "scale": 2.0} and est.seed == 3
+        assert est.options == DummyOptions(scale=2.0)
+        assert "scale : float, default 1.0" in DummyOptions.__doc__
         with pytest.raises(EstimationError, match="unknown option `n_particles`"):
             invert_inertia(scipy_perigee, method="dummy", n_particles=3)
+        with pytest.raises(EstimationError, match="`scale` must be a finite number > 0"):
+            invert_inertia(scipy_perigee, method="dummy", scale=-1.0)
     finally:
         del inv.INERTIA_METHODS["dummy"]
 

@@ -154,11 +154,11 @@ def test_estimates_record_and_check_the_force_model(perturbed):
     body, tr = perturbed
     obs = observe(tr, body.com_offset, noise=NoiseModel.paper_baseline(), rng=1)
     est = invert_com_offset(obs, bounds=body, method="joint")
-    assert est.meta["force_model"] == "earth_j2+moon+sun"
+    assert est.force_model == "earth_j2+moon+sun"
     assert est.meta["force_model_source"] == "data" and est.meta["force_model_mismatch"] is None
     # an explicit other model is allowed, recorded, and named
     kepler = invert_com_offset(obs, bounds=body, method="joint", perturbations=None)
-    assert kepler.meta["force_model"] == "kepler" and kepler.meta["force_model_source"] == "option"
+    assert kepler.force_model == "kepler" and kepler.meta["force_model_source"] == "option"
     assert "the data were made with earth_j2+moon+sun" in kepler.meta["force_model_mismatch"]
     # an estimator that cannot fly the data's model is not trusted on these data (-7)
     with pytest.warns(Warning, match="force-model mismatch"):
@@ -173,7 +173,7 @@ def test_noise_free_data_are_flagged_not_given_a_sigma(perturbed):
     body, tr = perturbed
     est = invert_com_offset(observe(tr, body.com_offset), bounds=body, method="joint")
     assert est.meta["noise_free_data"] is True
-    assert any("noise-free data" in f["message"] for f in est.meta["flags"])
+    assert any("noise-free data" in f["message"] for f in est.flags)
 
 
 def test_one_noise_grammar():

@@ -46,14 +46,13 @@ def _one_estimate(e, obs, truth, gen, measured=None):
     from ..invert import invert_com_offset, invert_inertia
 
     name, family, method, options = e
-    options = dict(options)
-    if method == "linear" and family == "inertia" and "octupole_bound" not in options \
-            and options.get("moments3", False) is not True:
-        # the body is known here (as in `flybyinv invert --body`): bound the octupole the
-        # degree-2 closed form leaves out (the one rule, linear_errors.octupole_bound_for)
-        from ..invert.inertia.linear_errors import octupole_bound_for
-        options["octupole_bound"] = octupole_bound_for(bounds=truth["bounds"],
-                                                       moments3=truth.get("moments3"))
+    if measured is None:   # the estimator's options object (checked when the file was read)
+        from ..invert import COM_METHODS, INERTIA_METHODS
+
+        registry = INERTIA_METHODS if family == "inertia" else COM_METHODS
+        options = registry[method].options.from_mapping(options, source=f"estimator {name!r}")
+        if hasattr(options, "for_body"):   # "linear": the body is known here, as in the CLI
+            options = options.for_body(truth["bounds"], moments3_truth=truth.get("moments3"))
     t0 = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -62,10 +61,10 @@ def _one_estimate(e, obs, truth, gen, measured=None):
                 est = _measured_estimate(e, measured[0], obs, measured[1], truth)
             elif family == "inertia":
                 est = invert_inertia(obs, method=method, truth=truth["ratios"], rng=gen,
-                                     **options)
+                                     options=options)
             else:
                 est = invert_com_offset(obs, method=method, bounds=truth["bounds"],
-                                        truth=truth["com_offset"], rng=gen, **dict(options))
+                                        truth=truth["com_offset"], rng=gen, options=options)
         except Exception as exc:  # noqa: BLE001 - stored as a failed draw, never silent
             est, err = None, f"{type(exc).__name__}: {exc}"
     wall = time.perf_counter() - t0

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import fnmatch
 import hashlib
-import inspect
 import json
 import tomllib
 from dataclasses import dataclass, field
@@ -28,7 +27,6 @@ from .grid import GRID_SECTIONS, configurations
 
 BUILTIN_DIR = Path(__file__).parent / "builtin"
 FAMILIES = ("inertia", "com_offset")
-_RESERVED = ("gm", "truth", "gen", "seed", "bounds", "inertia", "win", "window", "rng")
 
 _SECTIONS = {
     "campaign": {"name", "description", "seed", "draws", "scenarios"},
@@ -170,16 +168,13 @@ def _check_estimator(e: _Table, index: int) -> Estimator:
     options = e.table.get("options", {})
     if not isinstance(options, dict):
         e.fail("options", f"must be a table, got {options!r}")
-    spec = registry[method]
-    params = inspect.signature(spec.engine).parameters
-    known = {k for k, p in params.items() if p.kind == p.KEYWORD_ONLY} - set(_RESERVED)
-    if not any(p.kind == p.VAR_KEYWORD for p in params.values()):
-        bad = sorted(set(options) - known)
-        if bad:
-            e.fail("options", f"has unknown option {bad[0]!r} for {family} method {method!r}; "
-                   f"allowed: {', '.join(sorted(known))}")
-    try:
-        spec.validate(dict(options), None)
+    cls = registry[method].options
+    bad = sorted(set(options) - set(cls.names()))
+    if bad:
+        e.fail("options", f"has unknown option {bad[0]!r} for {family} method {method!r}; "
+               f"allowed: {', '.join(cls.names())}")
+    try:   # parsed into the estimator's options object: its checks, once, on load
+        cls.from_mapping(options)
     except (EstimationError, ValueError, TypeError) as exc:
         e.fail("options", f"is invalid for {family} method {method!r}: {exc}")
     name = e.string("name", method if family == "inertia" else f"{method}-offset")

@@ -42,9 +42,9 @@ STATUS_AT_BOUND = -4
 
 def _at_bound(est) -> bool:
     """Whether an estimate sits at a bound of its search box: the shared status -4, a
-    non-empty ``meta['bound_hits']``, a -4 entry in ``meta['flags']``, or a message saying so."""
+    non-empty ``meta['bound_hits']``, a -4 entry in ``flags``, or a message saying so."""
     meta = est.meta or {}
-    flags = meta.get("flags") or []
+    flags = est.flags
     if (est.status == STATUS_AT_BOUND or meta.get("at_bound") or meta.get("bound_hits")
             or any(isinstance(f, dict) and f.get("status") == STATUS_AT_BOUND for f in flags)):
         return True
@@ -56,7 +56,7 @@ def _untrusted_beyond_bound(est) -> bool:
     rejected, biased, force-model mismatch, no covariance ...): a status <= 0 other than -4, a
     negative flag other than -4, or no formal covariance (a number without a sigma is not
     trusted: the paper's PSO estimators)."""
-    flags = (est.meta or {}).get("flags") or []
+    flags = est.flags
     other_flag = any(isinstance(f, dict) and f.get("status", 0) < 0
                      and f.get("status") != STATUS_AT_BOUND for f in flags)
     return ((not est.success and est.status != STATUS_AT_BOUND) or other_flag
@@ -97,15 +97,14 @@ def _labels(est) -> dict:
 
 
 def _print_table(title: str, est) -> None:
-    import numpy as np
 
     lab = _labels(est)
     print(f"{title}  [{est.method}, status {est.status}, {est.nit} iterations, "
           f"{est.wall_time:.2f} s: {est.message}]")
     meta = est.meta or {}
-    print(f"  force model {meta.get('force_model', '?')} ({meta.get('force_model_source', '?')}"
+    print(f"  force model {est.force_model or '?'} ({meta.get('force_model_source', '?')}"
           f"; data: {meta.get('data_force_model') or '?'})")
-    sigma = None if est.covariance is None else np.sqrt(np.diag(est.covariance))
+    sigma = est.sigma
     if sigma is not None and meta.get("noise_free_data"):
         print("  (noise-free data: no σ — the formal covariance at the rounding floor is not a "
               "statistical uncertainty)")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import inspect
 import json
 import sys
 from pathlib import Path
@@ -48,19 +47,9 @@ def _body_for_inversion(spec: str, units: str, obs):
     return build_body(shape, n_points=5000), None
 
 
-def _accepts(registry, method: str, option: str) -> bool:
-    """Whether the estimator ``method`` takes the keyword ``option``."""
-    spec = registry.get(method)
-    engine = getattr(spec, "engine", spec)
-    try:
-        params = inspect.signature(engine).parameters
-    except (TypeError, ValueError):
-        return False
-    return option in params or any(p.kind is p.VAR_KEYWORD for p in params.values())
-
-
 def _options(args):
-    """Inertia and offset estimator options from --max-iter, --moments3, --option, --com-option.
+    """Inertia and offset estimator options (their options objects, :mod:`flybyinv.invert.
+    common.options`) from --max-iter, --moments3, --option, --com-option.
 
     ``--moments3 on|off|auto`` goes (as True, False, "auto") to each estimator that has the
     option (an explicit ``--option``/``--com-option moments3=...`` wins); not given, each
@@ -70,12 +59,15 @@ def _options(args):
 
     inertia = parse_options(args.option, "--option")
     com = parse_options(args.com_option, "--com-option")
-    for name, method, registry, opts in (("--method", args.method, INERTIA_METHODS, inertia),
-                                         ("--com-method", args.com_method, COM_METHODS, com)):
+    out = []
+    for flag, method, registry, opts in (("--option", args.method, INERTIA_METHODS, inertia),
+                                         ("--com-option", args.com_method, COM_METHODS, com)):
+        cls = registry[method].options
         if args.max_iter and method == "paper-pso":
             opts.setdefault("max_iter", args.max_iter)
-        if args.moments3 is not None and _accepts(registry, method, "moments3"):
+        if args.moments3 is not None and "moments3" in cls.names():
             opts.setdefault("moments3", {"on": True, "off": False, "auto": "auto"}[args.moments3])
+        out.append(cls.from_mapping(opts, source=f"{flag} (method {method!r})"))
     if args.max_iter and "paper-pso" not in (args.method, args.com_method):
         raise FlybyinvError(f"--max-iter applies to the paper-pso method only, not --method "
                             f"{args.method!r} / --com-method {args.com_method!r} (use --option / "
@@ -84,7 +76,7 @@ def _options(args):
         raise FlybyinvError(f"--moments3 on: neither --method {args.method!r} nor --com-method "
                             f"{args.com_method!r} has degree-3 moments; use --method batch "
                             "(or linear / integral where they take `moments3`)")
-    return inertia, com
+    return tuple(out)
 
 
 def default_com_method(method: str) -> str:
@@ -112,15 +104,14 @@ def run(args) -> int:
     com_window, tp_c = resolve_window(args.com_window, obs, "--com-window")
     tp = tp if tp is not None else tp_c
     bounds, truth = _body_for_inversion(args.body, args.units, obs)
-    if args.method == "linear" and "octupole_bound" not in inertia_options \
-            and inertia_options.get("moments3", False) is not True:
-        # the body is known: bound the bias of the octupole a degree-2 fit leaves out (issue 7)
-        from ..invert.inertia.linear_errors import DENSITY_CONTRAST_MARGIN, octupole_bound_for
-        inertia_options["octupole_bound"] = round(octupole_bound_for(bounds), 3)
-        if not args.json:
-            print(f"linear: octupole bound {inertia_options['octupole_bound']:g} m (the "
-                  f"--body's own degree-3 moments plus a {DENSITY_CONTRAST_MARGIN:.0%} density "
-                  "contrast; --option octupole_bound=M to change it)")
+    if hasattr(inertia_options, "for_body"):   # "linear": the body is known (issue 7)
+        bounded = inertia_options.for_body(bounds, digits=3)
+        if bounded is not inertia_options and not args.json:
+            from ..invert.inertia.linear_errors import DENSITY_CONTRAST_MARGIN
+            print(f"linear: octupole bound {bounded.octupole_bound:g} m (the --body's own "
+                  f"degree-3 moments plus a {DENSITY_CONTRAST_MARGIN:.0%} density contrast; "
+                  "--option octupole_bound=M to change it)")
+        inertia_options = bounded
     result = invert(obs, bounds, inertia_method=args.method, com_method=args.com_method,
                     window=window, com_window=com_window, truth=truth, rng=args.seed,
                     inertia_options=inertia_options, com_options=com_options,
@@ -151,7 +142,8 @@ def run(args) -> int:
             "perigee_time_s": tp, "com_first": args.com_first,
             "observations": list(args.observations),
             "observation_model": obs.model.to_meta(),
-            "options": {"inertia": inertia_options, "com_offset": com_options},
+            "options": {"inertia": inertia_options.to_dict(),
+                        "com_offset": com_options.to_dict()},
             "warnings": [{"class": c, "message": m} for c, m in getattr(args, "warnings", [])],
             "exit_code": rc}
         print(json.dumps(out, indent=2, default=str))

@@ -14,8 +14,13 @@ here (one rule per raise, naming the parameter); the engines trust their input.
 Methods are looked up in :data:`INERTIA_METHODS` / :data:`COM_METHODS`; further estimators
 (``"linear"``, ``"integral"``, ``"batch"``) plug in with :func:`register_inertia_method` /
 :func:`register_com_method`. An engine is called as
-``engine(win, *, gm, truth, gen, seed, **options)`` (plus ``bounds``, ``inertia`` for the offset)
-with ``win`` a validated :class:`~flybyinv.invert.common.validate.ObservationWindow`.
+``engine(win, *, gm, truth, gen, seed, options)`` (plus ``bounds``, ``inertia`` for the offset)
+with ``win`` a validated :class:`~flybyinv.invert.common.validate.ObservationWindow` and
+``options`` an object of the method's options class (one frozen dataclass per estimator,
+:mod:`flybyinv.invert.common.options`: :class:`PaperPsoInertiaOptions`, :class:`LinearOptions`,
+:class:`IntegralOptions`, :class:`BatchOptions`, :class:`PaperPsoComOptions`,
+:class:`JointOptions`, :class:`BatchComOptions`). The front ends take it as ``options=`` or
+build it from keywords; the estimate records it (``estimate.options``).
 
 Layout (one room per estimator family, imports one way, enforced by
 ``tests/test_architecture.py``)::
@@ -32,7 +37,7 @@ Layout (one room per estimator family, imports one way, enforced by
 
 from __future__ import annotations
 
-from .common import moments3
+from .common import moments3, options
 from .common.estimate import (
     COM_STATUS,
     INERTIA_STATUS,
@@ -40,8 +45,16 @@ from .common.estimate import (
     InertiaEstimate,
     InversionResult,
 )
-from .common.pso import PSOResult, pso_minimize
+from .common.options import EstimatorOptions, option, options_class
+from .common.pso import PsoOptions, PSOResult, pso_minimize
 from .frontend import invert, invert_com_offset, invert_inertia
+from .inertia.batch_setup import BatchOptions
+from .inertia.euler_pso import PaperPsoInertiaOptions
+from .inertia.integral import IntegralOptions
+from .inertia.linear import LinearOptions
+from .offset.batch import BatchComOptions
+from .offset.joint import JointOptions
+from .offset.kepler_fit import PaperPsoComOptions
 from .registry import (
     COM_METHODS,
     INERTIA_METHODS,
@@ -50,7 +63,9 @@ from .registry import (
     register_inertia_method,
 )
 
-__all__ = ["COM_METHODS", "COM_STATUS", "INERTIA_METHODS", "INERTIA_STATUS", "ComOffsetEstimate",
-           "InertiaEstimate", "InversionResult", "MethodSpec", "PSOResult", "invert",
-           "invert_com_offset", "invert_inertia", "moments3", "pso_minimize",
-           "register_com_method", "register_inertia_method"]
+__all__ = ["COM_METHODS", "COM_STATUS", "INERTIA_METHODS", "INERTIA_STATUS", "BatchComOptions",
+           "BatchOptions", "ComOffsetEstimate", "EstimatorOptions", "InertiaEstimate",
+           "IntegralOptions", "InversionResult", "JointOptions", "LinearOptions", "MethodSpec",
+           "PSOResult", "PaperPsoComOptions", "PaperPsoInertiaOptions", "PsoOptions", "invert",
+           "invert_com_offset", "invert_inertia", "moments3", "option", "options",
+           "options_class", "pso_minimize", "register_com_method", "register_inertia_method"]

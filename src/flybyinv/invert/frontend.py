@@ -7,6 +7,7 @@ the engines trust their input.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import replace
 
 import numpy as np
@@ -16,8 +17,6 @@ from .common.estimate import ComOffsetEstimate, InertiaEstimate, InversionResult
 from .common.trust import NOISE_FREE, STATUS_FORCE_MODEL, STATUS_MODEL_REJECTED, flag
 from .registry import COM_METHODS, INERTIA_METHODS, MethodSpec
 
-_RESERVED = ("gm", "truth", "gen", "seed", "bounds", "inertia")
-
 
 def _spec(registry, method, family) -> MethodSpec:
     if not isinstance(method, str) or method not in registry:
@@ -26,13 +25,35 @@ def _spec(registry, method, family) -> MethodSpec:
     return registry[method]
 
 
-def _prepare(spec, obs, options: dict, method: str, family: str) -> dict:
+def _options(spec, options, overrides: dict, method: str, family: str):
+    """The estimator's options object from ``options=`` (an instance of its class, a dict or
+    None) and keyword ``overrides``; an unknown or bad option raises EstimationError naming it."""
+    cls, who = spec.options, f"invert_{family}(method={method!r})"
+    given = dict(overrides) | (dict(options) if isinstance(options, Mapping) else {})
+    if not spec.force_model and "perturbations" in given:
+        raise V.EstimationError(f"{who} models a Kepler orbit and Earth's torque only; it has "
+                                "no `perturbations` option (method='batch' for the inertia "
+                                "and 'joint' or 'batch' for the offset fly any force model)")
+    if options is None or isinstance(options, Mapping):
+        if isinstance(options, Mapping) and overrides:
+            both = sorted(set(options) & set(overrides))
+            if both:
+                raise V.EstimationError(f"{who}: {both} given both in `options` and as keywords")
+        return cls.from_mapping(given, source=who)
+    if not isinstance(options, cls):
+        raise V.EstimationError(f"{who}: `options` must be a {cls.__name__} or a dict, got "
+                                f"{type(options).__name__}")
+    return options.replace(**overrides) if overrides else options
+
+
+def _prepare(spec, obs, opts, method: str, family: str):
     """Check that the data record what the estimator needs and resolve its force model.
 
-    Returns the provenance recorded in the estimate's ``meta``: ``force_model`` (the terms the
-    estimator flew, or "kepler"), ``force_model_source`` ("data": the observations' own;
-    "option": given by the caller) and ``data_force_model``; ``force_model_mismatch`` names
-    the terms the estimator leaves out of the data's model (None when it matches)."""
+    Returns the options (``perturbations`` "data" replaced by the observations' own) and the
+    provenance recorded in the estimate: ``force_model`` (the terms the estimator flew, or
+    "kepler"), ``force_model_source`` ("data": the observations' own; "option": given by the
+    caller) and ``data_force_model``; ``force_model_mismatch`` names the terms the estimator
+    leaves out of the data's model (None when it matches)."""
     model = getattr(obs, "model", None)
     who = f"invert_{family}(method={method!r})"
     if model is not None:
@@ -40,28 +61,26 @@ def _prepare(spec, obs, options: dict, method: str, family: str) -> dict:
     data_pert = None if model is None else model.perturbations
     data_name = "kepler" if data_pert is None else "+".join(data_pert.names)
     if spec.force_model:
-        if "perturbations" in options:
-            used = V.perturbations_from(options["perturbations"])
+        if not isinstance(opts.perturbations, str):
+            used = V.perturbations_from(opts.perturbations)
             source = "option"
         else:
-            used = options["perturbations"] = data_pert
+            used = data_pert
+            opts = opts.replace(perturbations=data_pert)
             source = "data"
     else:
-        if "perturbations" in options:
-            raise V.EstimationError(f"{who} models a Kepler orbit and Earth's torque only; it has "
-                                    "no `perturbations` option (method='batch' for the inertia "
-                                    "and 'joint' or 'batch' for the offset fly any force model)")
         used, source = None, "estimator (Kepler orbit, Earth's torque)"
     used_name = "kepler" if used is None else "+".join(used.names)
     same = used_name == data_name and (model is None or model.same_force_model(used))
-    return {"force_model": used_name, "force_model_source": source,
-            "data_force_model": data_name if model is not None else None,
-            "force_model_mismatch": None if (same or model is None) else
-            f"the data were made with {data_name}; {who} fitted {used_name} ({source})"}
+    return opts, {"force_model": used_name, "force_model_source": source,
+                  "data_force_model": data_name if model is not None else None,
+                  "force_model_mismatch": None if (same or model is None) else
+                  f"the data were made with {data_name}; {who} fitted {used_name} ({source})"}
 
 
-def _finish(est, provenance: dict, win, gm_source: str, *, noise_free_ok: bool = True):
-    """Record the provenance; flag a force-model mismatch and noise-free data (no sigma)."""
+def _finish(est, provenance: dict, win, gm_source: str, opts):
+    """Record the options and the provenance; flag a force-model mismatch and noise-free data
+    (no sigma)."""
     meta = {**est.meta, "gm_source": gm_source, **provenance}
     status, message = est.status, est.message
     mismatch = provenance["force_model_mismatch"]
@@ -80,7 +99,7 @@ def _finish(est, provenance: dict, win, gm_source: str, *, noise_free_ok: bool =
     if _noise_free(win):   # the number is exact to its model; its covariance is no sigma
         meta["noise_free_data"] = True
         meta.setdefault("flags", []).append({"status": 0, "message": NOISE_FREE})
-    return replace(est, status=status, message=message, meta=meta)
+    return replace(est, status=status, message=message, meta=meta, options=opts)
 
 
 def _noise_free(win) -> bool:
@@ -90,7 +109,7 @@ def _noise_free(win) -> bool:
 
 
 def invert_inertia(obs, *, method: str = "paper-pso", window=None, gm=None, truth=None,
-                   rng=None, **options) -> InertiaEstimate:
+                   rng=None, options=None, **kw) -> InertiaEstimate:
     """Normalised inertia tensor from the Euler equation (paper Sec. 2.4.1, Eqs. 7, 12).
 
     Parameters
@@ -109,8 +128,11 @@ def invert_inertia(obs, *, method: str = "paper-pso", window=None, gm=None, trut
         For ``errors`` and for ``start="truth-centred"``; it never steers the default search.
     rng : numpy.random.Generator or int, optional
         Random source of the swarm (an int is recorded as ``seed``; None draws a recorded one).
-    **options
-        Method options. ``"paper-pso"``: ``order`` (stencil, 4), the reading of the paper's
+    options : EstimatorOptions or dict, optional
+        The method's options object (``INERTIA_METHODS[method].options``, e.g.
+        :class:`~flybyinv.invert.inertia.batch_setup.BatchOptions`), or a dict of them.
+    **kw
+        Options as keywords (override ``options``). ``"paper-pso"``: ``order`` (stencil, 4), the reading of the paper's
         differentiation (issue 21; defaults: the five-point stencil on adjacent samples)
         ``diff_step`` (s, a whole multiple of the cadence; None: the cadence),
         ``savgol_window`` (odd number of samples of a Savitzky-Golay pre-smoothing of omega;
@@ -142,7 +164,7 @@ def invert_inertia(obs, *, method: str = "paper-pso", window=None, gm=None, trut
         -1/-2 not observable (ObservabilityWarning), -3 errors-in-variables regime (linear),
         -4 at a search-box bound (EstimateWarning naming ratio and bound), -5 model rejected by
         the adequacy test (ModelErrorWarning), -6 predicted bias above a fraction of sigma.
-        ``meta['flags']`` (and ``to_dict()['flags']``) lists every check that fired;
+        ``flags`` (and ``to_dict()['flags']``) lists every check that fired;
         ``torque_degree`` says whether the degree-3 moments were fitted.
 
     Raises
@@ -158,21 +180,21 @@ def invert_inertia(obs, *, method: str = "paper-pso", window=None, gm=None, trut
     >>> est.x, est.errors, est.success                                # doctest: +SKIP
     """
     spec = _spec(INERTIA_METHODS, method, "inertia")
-    provenance = _prepare(spec, obs, options, method, "inertia")
-    V.check_options(spec.engine, options, method, _RESERVED)
+    opts = _options(spec, options, kw, method, "inertia")
+    opts, provenance = _prepare(spec, obs, opts, method, "inertia")
     truth = V.inertia_truth(truth)
-    spec.validate(options, truth)
+    opts.check_truth(truth)
     win = V.observation_window(obs, window)
     if spec.uses_stencil:
-        options["order"] = V.check_stencil(win, options.get("order", 4))
+        opts = opts.replace(order=V.check_stencil(win, opts.order))
     gm, gm_source = V.resolve_gm(gm, obs)
     gen, seed = V.normalise_rng(rng)
-    est = spec.engine(win, gm=gm, truth=truth, gen=gen, seed=seed, **options)
-    return _finish(est, provenance, win, gm_source)
+    est = spec.engine(win, gm=gm, truth=truth, gen=gen, seed=seed, options=opts)
+    return _finish(est, provenance, win, gm_source, opts)
 
 
 def invert_com_offset(obs, *, bounds, inertia=None, method: str = "paper-pso", window=None,
-                      gm=None, truth=None, rng=None, **options) -> ComOffsetEstimate:
+                      gm=None, truth=None, rng=None, options=None, **kw) -> ComOffsetEstimate:
     """Centre-of-mass offset from a Kepler-orbit fit (paper Sec. 2.4.2, Eqs. 13–16).
 
     Parameters
@@ -189,8 +211,10 @@ def invert_com_offset(obs, *, bounds, inertia=None, method: str = "paper-pso", w
         As :func:`invert_inertia` (no uniform sampling needed).
     truth : MassModel or (3,) offset (m), optional
         For ``errors`` (absolute, m).
-    **options
-        ``"paper-pso"``: ``x0`` (initial swarm (n_particles, 3)), ``std_max_frac`` (0.01),
+    options : EstimatorOptions or dict, optional
+        The method's options object (``COM_METHODS[method].options``), or a dict of them.
+    **kw
+        Options as keywords (override ``options``). ``"paper-pso"``: ``x0`` (initial swarm (n_particles, 3)), ``std_max_frac`` (0.01),
         ``bound_tol`` (1e-4), ``objective`` ("auto": the PSO minimises a cubic surrogate of
         Eq. 16 checked against the exact objective, ~30x faster at 20,000 samples; "exact"),
         and the PSO settings of :func:`invert_inertia`. ``"joint"``: ``velocities``,
@@ -208,10 +232,10 @@ def invert_com_offset(obs, *, bounds, inertia=None, method: str = "paper-pso", w
         As :func:`invert_inertia`, and a missing or malformed ``bounds``.
     """
     spec = _spec(COM_METHODS, method, "centre-of-mass offset")
-    provenance = _prepare(spec, obs, options, method, "com_offset")
-    V.check_options(spec.engine, options, method, _RESERVED)
+    opts = _options(spec, options, kw, method, "com_offset")
+    opts, provenance = _prepare(spec, obs, opts, method, "com_offset")
     truth = V.com_truth(truth)
-    spec.validate(options, truth)
+    opts.check_truth(truth)
     box = V.com_bounds(bounds)
     if isinstance(inertia, InertiaEstimate):
         inertia = np.array(inertia.x)
@@ -219,13 +243,13 @@ def invert_com_offset(obs, *, bounds, inertia=None, method: str = "paper-pso", w
     gm, gm_source = V.resolve_gm(gm, obs)
     gen, seed = V.normalise_rng(rng)
     est = spec.engine(win, gm=gm, bounds=box, inertia=inertia, truth=truth, gen=gen, seed=seed,
-                      **options)
-    return _finish(est, provenance, win, gm_source)
+                      options=opts)
+    return _finish(est, provenance, win, gm_source, opts)
 
 
 def invert(obs, body_or_bounds, *, inertia_method: str = "paper-pso",
            com_method: str = "paper-pso", window=None, com_window=None, gm=None, truth=None,
-           rng=None, inertia_options: dict | None = None, com_options: dict | None = None,
+           rng=None, inertia_options=None, com_options=None,
            com_first: bool = False) -> InversionResult:
     """Both inversions in the paper's order: inertia (Sec. 2.4.1), then the offset (Sec. 2.4.2).
 
@@ -242,8 +266,8 @@ def invert(obs, body_or_bounds, *, inertia_method: str = "paper-pso",
         Truth of both (for errors only; it is not taken from ``body_or_bounds``).
     rng : Generator or int, optional
         Two seeds are drawn from it, one per fit (both recorded).
-    inertia_options, com_options : dict, optional
-        Method options passed on.
+    inertia_options, com_options : EstimatorOptions or dict, optional
+        The methods' options (objects of their classes, or dicts), passed on.
     com_first : bool
         False (the paper's order): inertia, then the offset with the inertia fixed. True: the
         offset first, then the inertia with ``com_offset`` set to it, which removes the
@@ -257,21 +281,24 @@ def invert(obs, body_or_bounds, *, inertia_method: str = "paper-pso",
     """
     gen, _ = V.normalise_rng(rng)
     seeds = [int(s) for s in gen.integers(0, 2 ** 63 - 1, size=2)]
-    i_opts, c_opts = dict(inertia_options or {}), dict(com_options or {})
     c_window = window if com_window is None else com_window
 
     def com(inertia):
         return invert_com_offset(obs, bounds=body_or_bounds, inertia=inertia, method=com_method,
-                                 window=c_window, gm=gm, truth=truth, rng=seeds[1], **c_opts)
+                                 window=c_window, gm=gm, truth=truth, rng=seeds[1],
+                                 options=com_options)
 
     est_c = com(None) if com_first else None
+    first = {}
     if com_first:
-        if "com_offset" in i_opts:
+        given = (inertia_options.changed() if hasattr(inertia_options, "changed")
+                 else dict(inertia_options or {}))
+        if "com_offset" in given:
             raise V.EstimationError("`com_first=True` sets the inertia fit's `com_offset`; do "
                                     "not pass it in `inertia_options` as well")
-        i_opts["com_offset"] = np.array(est_c.x)
+        first = {"com_offset": np.array(est_c.x)}
     est_i = invert_inertia(obs, method=inertia_method, window=window, gm=gm, truth=truth,
-                           rng=seeds[0], **i_opts)
+                           rng=seeds[0], options=inertia_options, **first)
     if not com_first:
         est_c = com(est_i)
     return InversionResult(inertia=est_i, com_offset=est_c)

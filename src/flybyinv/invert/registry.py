@@ -1,10 +1,12 @@
-"""The estimator registry: ``method=`` name -> engine and option validator, per family.
+"""The estimator registry: ``method=`` name -> engine and options class, per family.
 
 Every estimator of :mod:`flybyinv.invert.inertia` and :mod:`flybyinv.invert.offset` is registered
 here; further ones plug in with :func:`register_inertia_method` / :func:`register_com_method`.
-An engine is called as ``engine(win, *, gm, truth, gen, seed, **options)`` (plus ``bounds``,
+An engine is called as ``engine(win, *, gm, truth, gen, seed, options)`` (plus ``bounds``,
 ``inertia`` for the offset) with ``win`` a validated
-:class:`~flybyinv.invert.common.validate.ObservationWindow`.
+:class:`~flybyinv.invert.common.validate.ObservationWindow` and ``options`` an instance of its
+options class (a frozen dataclass of :mod:`flybyinv.invert.common.options`: the options, their
+defaults, checks and documentation).
 """
 
 from __future__ import annotations
@@ -12,58 +14,62 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from .common import validate as V
+from .common.options import EstimatorOptions
 from .inertia import batch as _batch
 from .inertia import euler_pso, integral, linear, segmented
+from .inertia.batch_setup import BatchOptions
 from .offset import batch as _batch_com
 from .offset import joint_perturbed, kepler_fit
+from .offset.joint import JointOptions
 
 
 @dataclass(frozen=True)
 class MethodSpec:
     """A registered estimator.
 
-    ``engine``: the estimator; ``validate(options, truth)``: raises EstimationError on a bad
-    option; ``uses_stencil``: the front end then requires uniform sampling and enough samples for
-    the central difference of ``options['order']`` (default 4); ``needs``: the observables it
-    cannot do without (the front end checks the data's model records them);
-    ``force_model``: the engine takes ``perturbations=`` and flies it (the front end passes the
-    data's); estimators without it model a Kepler orbit and Earth's torque only, and their
-    estimates on data made with perturbations are flagged (status -7).
+    ``engine``: the estimator; ``options``: its options class (a subclass of
+    :class:`~flybyinv.invert.common.options.EstimatorOptions`); ``uses_stencil``: the front end
+    then requires uniform sampling and enough samples for the central difference of
+    ``options.order``; ``needs``: the observables it cannot do without (the front end checks the
+    data's model records them); ``force_model``: the options have ``perturbations`` and the
+    engine flies it (the front end passes the data's); estimators without it model a Kepler
+    orbit and Earth's torque only, and their estimates on data made with perturbations are
+    flagged (status -7).
     """
 
     engine: Callable
-    validate: Callable
+    options: type[EstimatorOptions]
     uses_stencil: bool = False
     needs: tuple = ("position", "attitude", "angular_velocity")
     force_model: bool = False
 
 
 INERTIA_METHODS: dict[str, MethodSpec] = {
-    "paper-pso": MethodSpec(euler_pso.paper_pso, V.paper_pso_inertia_options, uses_stencil=True),
+    "paper-pso": MethodSpec(euler_pso.paper_pso, euler_pso.PaperPsoInertiaOptions,
+                            uses_stencil=True),
 }
 """Inertia estimators by ``method=`` name."""
 
 _ALL = ("position", "velocity", "attitude", "angular_velocity")
 COM_METHODS: dict[str, MethodSpec] = {
-    "paper-pso": MethodSpec(kepler_fit.paper_pso, V.paper_pso_com_options, needs=_ALL),
+    "paper-pso": MethodSpec(kepler_fit.paper_pso, kepler_fit.PaperPsoComOptions, needs=_ALL),
 }
 """Centre-of-mass estimators by ``method=`` name."""
 
 
-def register_inertia_method(name: str, engine: Callable, validate: Callable, *,
+def register_inertia_method(name: str, engine: Callable, options: type[EstimatorOptions], *,
                             uses_stencil: bool = False,
                             needs: tuple = ("position", "attitude", "angular_velocity"),
                             force_model: bool = False) -> None:
     """Add an inertia estimator under ``method=name`` (see the module docstring)."""
-    INERTIA_METHODS[name] = MethodSpec(engine, validate, uses_stencil, needs, force_model)
+    INERTIA_METHODS[name] = MethodSpec(engine, options, uses_stencil, needs, force_model)
 
 
-def register_com_method(name: str, engine: Callable, validate: Callable, *,
+def register_com_method(name: str, engine: Callable, options: type[EstimatorOptions], *,
                         needs: tuple = ("position", "attitude"),
                         force_model: bool = False) -> None:
     """Add a centre-of-mass estimator under ``method=name``."""
-    COM_METHODS[name] = MethodSpec(engine, validate, False, needs, force_model)
+    COM_METHODS[name] = MethodSpec(engine, options, False, needs, force_model)
 
 
 INERTIA = ("linear", "integral", "batch")
@@ -74,13 +80,12 @@ COM = ("joint", "batch")
 
 def register() -> None:
     """Add "linear", "integral", "batch" (inertia) and "joint", "batch" (offset); idempotent."""
-    register_inertia_method("linear", segmented.linear, linear.validate_options,
+    register_inertia_method("linear", segmented.linear, linear.LinearOptions,
                             uses_stencil=True)
-    register_inertia_method("integral", segmented.integral, integral.validate_options)
-    register_inertia_method("batch", _batch.batch, _batch.validate_options, force_model=True)
-    register_com_method("joint", joint_perturbed.joint, joint_perturbed.validate_options,
-                        force_model=True)
-    register_com_method("batch", _batch_com.batch_com, _batch_com.validate_batch_options,
+    register_inertia_method("integral", segmented.integral, integral.IntegralOptions)
+    register_inertia_method("batch", _batch.batch, BatchOptions, force_model=True)
+    register_com_method("joint", joint_perturbed.joint, JointOptions, force_model=True)
+    register_com_method("batch", _batch_com.batch_com, _batch_com.BatchComOptions,
                         needs=("position", "attitude", "angular_velocity"), force_model=True)
 
 

@@ -71,7 +71,7 @@ def test_offset_outside_its_box_fails_loudly():
             est = inv.invert_com_offset(obs, bounds=box, rng=0, max_iter=300)
     # a 4000 s arc is also status -2 (not observable: the paper's own check); an earlier
     # negative status is kept and the bound is recorded as a flag
-    assert not est.success and est.meta["flags"][0]["status"] == STATUS_AT_BOUND
+    assert not est.success and est.flags[0]["status"] == STATUS_AT_BOUND
 
 
 # ----------------------------------------------------------------- the paper's COM objective

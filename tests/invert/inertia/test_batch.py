@@ -6,6 +6,7 @@ import pytest
 
 import flybyinv.invert as inv
 from flybyinv.errors import EstimationError, ObservabilityWarning
+from flybyinv.invert import BatchOptions
 from flybyinv.invert import moments3 as M3
 from flybyinv.invert.attitude import AttitudeArc
 from flybyinv.invert.common.adequacy import ModelErrorWarning
@@ -55,11 +56,10 @@ def test_noise_free_recovers_ratios_and_needs_moments3(rubble):
     sim, tp = rubble
     win = observation_window(_obs(sim, (tp - 1.0e4, tp + 1.0e4)), None)
     truth = np.array(sim.body.normalised_ratios)
-    est = batch(win, gm=GM, truth=truth, moments3=True,
-                moments3_truth=M3.normalised_moments3(sim.body))
+    est = batch(win, gm=GM, truth=truth, options=BatchOptions(moments3=True, moments3_truth=M3.normalised_moments3(sim.body)))
     # done-when: <= 1e-8 relative with the matching model (observed ~1e-12)
     assert est.success and np.all(np.abs(est.errors) < 1e-8), est.errors
-    no_m3 = batch(win, gm=GM, truth=truth, moments3=False)
+    no_m3 = batch(win, gm=GM, truth=truth, options=BatchOptions(moments3=False))
     assert np.max(np.abs(no_m3.errors)) > 1e-7  # the octupole model-error floor
     assert est.covariance.shape == (5, 5)
 
@@ -75,7 +75,7 @@ def perigee_draws(rubble):
         win = observation_window(_obs(sim, (tp - 1.0e4, tp + 1.0e4),
                                       NoiseModel.paper_baseline(), seed), None)
         orbit = joint(win, gm=GM, bounds=box)
-        out.append(batch(win, gm=GM, truth=truth, orbit=orbit, moments3=True))
+        out.append(batch(win, gm=GM, truth=truth, options=BatchOptions(orbit=orbit, moments3=True)))
     return truth, out
 
 
@@ -104,7 +104,7 @@ def test_missing_octupole_is_flagged(rubble):
                                   3), None)
     truth = np.array(sim.body.normalised_ratios)
     with pytest.warns(ModelErrorWarning, match="reject the model"):
-        est = batch(win, gm=GM, truth=truth, moments3=False)
+        est = batch(win, gm=GM, truth=truth, options=BatchOptions(moments3=False))
     assert est.meta["fit"]["model_error_suspected"]
     # the bias it warns about: many formal sigmas
     assert np.max(np.abs(est.x - truth) / np.sqrt(np.diag(est.covariance))) > 5

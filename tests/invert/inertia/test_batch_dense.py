@@ -9,6 +9,7 @@ import flybyinv.invert as inv
 from flybyinv.core.invert.attitude_batch import propagate_attitude
 from flybyinv.core.observe.observables import quat_multiply_many, quats_to_rotvecs
 from flybyinv.errors import EstimationError
+from flybyinv.invert import BatchOptions
 from flybyinv.invert import moments3 as M3
 from flybyinv.invert.attitude import AttitudeArc, checked_arc, graded_steps
 from flybyinv.invert.common.validate import observation_window
@@ -122,11 +123,10 @@ def test_fast_batch_matches_the_old_path_within_a_small_fraction_of_sigma(rubble
     win = observation_window(obs, None)
     truth = np.array(sim.body.normalised_ratios)
     fast = batch(win, gm=GM, truth=truth)
-    old = batch(win, gm=GM, truth=truth, dense=False, max_step=5.0, share_start=False,
-                start_stride=1)
+    old = batch(win, gm=GM, truth=truth, options=BatchOptions(dense=False, max_step=5.0, share_start=False, start_stride=1))
     assert fast.meta["dense_output"] and not old.meta["dense_output"]
     assert fast.meta["step_grid"]["steps"] < win.t.size / 4
-    assert fast.meta["torque_degree"] == old.meta["torque_degree"] == degree
+    assert fast.torque_degree == old.torque_degree == degree
     assert fast.meta["start"] == start
     sig = np.sqrt(np.diag(old.covariance))
     assert np.max(np.abs(fast.x - old.x) / sig) < 0.05

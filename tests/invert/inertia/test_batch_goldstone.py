@@ -115,7 +115,7 @@ def test_degree3_is_kept_where_an_unseen_octupole_would_bias_degree2(goldstone):
         rule = e.meta["torque_degree_rule"]
         assert rule["octupole_check"]["unprotected"]
         assert min(rule["octupole_check"]["octupole_for_threshold_m"]) < 2.0
-        assert e.meta["torque_degree"] == 3
+        assert e.torque_degree == 3
 
 
 def test_rubble_pile_on_the_goldstone_plan_is_not_silently_biased():
@@ -132,4 +132,4 @@ def test_rubble_pile_on_the_goldstone_plan_is_not_silently_biased():
     assert d2.status > 0 and z2.max() > 4.0  # the hazard: a trusted degree-2 answer, biased
     est = _fit(obs, seed)
     z = np.abs(est.x - truth) / np.sqrt(np.diag(est.covariance))
-    assert est.status > 0 and est.meta["torque_degree"] == 3 and z.max() < 4.0, z
+    assert est.status > 0 and est.torque_degree == 3 and z.max() < 4.0, z

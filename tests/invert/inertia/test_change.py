@@ -104,6 +104,7 @@ def test_change_at_the_5_sigma_threshold_is_detected():
 def test_rigid_batch_flags_a_change_at_the_maps_size():
     import warnings
 
+    from flybyinv.invert import BatchOptions
     from flybyinv.invert.common.trust import STATUS_MASS_CHANGE
     from flybyinv.invert.inertia.batch import batch
     from flybyinv.invert.inertia.change_bound import P_FLAG
@@ -113,7 +114,8 @@ def test_rigid_batch_flags_a_change_at_the_maps_size():
     g = np.array(DN) / np.linalg.norm(DN)
     # the map's size for an unknown change on this grid: 90 % power at the flag's p
     a = b.omnibus_threshold(g, p=P_FLAG, power=0.9, n_times=grid.size)
-    kw = {"gm": S.GM, "orbit": D.truth_orbit(), "moments3": False, "mass_change_check": grid}
+    kw = {"gm": S.GM, "options": BatchOptions(orbit=D.truth_orbit(), moments3=False,
+                                              mass_change_check=tuple(grid))}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         est = batch(D.observations((T_C, tuple(a * g), (0.0, 0.0, 0.0)),

@@ -10,6 +10,7 @@ import flybyinv.invert as inv
 from flybyinv.core.dynamics.gravity import force_torque_mass_moments
 from flybyinv.core.invert.attitude_batch import torque_columns
 from flybyinv.errors import EstimationError, ObservabilityWarning
+from flybyinv.invert import LinearOptions
 from flybyinv.invert import moments3 as M3
 from flybyinv.invert.common.adequacy import ModelErrorWarning
 from flybyinv.invert.common.stencil import spaced_derivative
@@ -79,8 +80,7 @@ def test_spaced_derivative_is_the_stencil_on_a_polynomial():
 
 def test_noise_free_matching_model_recovers_ratios(scipy_perigee):
     # scipy fixture: MacCullagh torque, Kepler orbit, c known. Done-when: <= 1e-8 relative.
-    est = linear(observation_window(scipy_perigee, None), gm=GM, truth=_truth_ratios(),
-                 com_offset=S.COM)
+    est = linear(observation_window(scipy_perigee, None), gm=GM, truth=_truth_ratios(), options=LinearOptions(com_offset=S.COM))
     assert est.success and est.meta["stencil_spacing"] == 1
     assert np.all(np.abs(est.errors) < 1e-8), est.errors
     assert est.covariance.shape == (5, 5) and est.covariance_reason == ""
@@ -92,9 +92,8 @@ def test_noise_free_degree4_truth_needs_moments3(rubble):
     win = observation_window(_obs(sim, (tp - 1.0e4, tp + 1.0e4)), None)
     truth = np.array(sim.body.normalised_ratios)
     m3 = M3.normalised_moments3(sim.body)
-    with_m3 = linear(win, gm=GM, truth=truth, com_offset=sim.body.com_offset, moments3=True,
-                     moments3_truth=m3)
-    without = linear(win, gm=GM, truth=truth, com_offset=sim.body.com_offset, moments3=False)
+    with_m3 = linear(win, gm=GM, truth=truth, options=LinearOptions(com_offset=sim.body.com_offset, moments3=True, moments3_truth=m3))
+    without = linear(win, gm=GM, truth=truth, options=LinearOptions(com_offset=sim.body.com_offset, moments3=False))
     assert without.torque_degree == 2 and with_m3.torque_degree == 3
     # matching model (octupole estimated): <= 1e-8 relative (observed ~1e-11)
     assert np.all(np.abs(with_m3.errors) < 1e-8), with_m3.errors
@@ -109,8 +108,8 @@ def test_reference_point_as_centre_of_mass_biases(rubble):
     sim, tp = rubble
     win = observation_window(_obs(sim, (tp - 1.0e4, tp + 1.0e4)), None)
     truth = np.array(sim.body.normalised_ratios)
-    paper_like = linear(win, gm=GM, truth=truth, com_offset=None, moments3=True)
-    fitted = linear(win, gm=GM, truth=truth, com_offset="fit", moments3=True)
+    paper_like = linear(win, gm=GM, truth=truth, options=LinearOptions(com_offset=None, moments3=True))
+    fitted = linear(win, gm=GM, truth=truth, options=LinearOptions(com_offset="fit", moments3=True))
     # the ~13 m offset at ~4e7 m is a 3e-7 geometry error: the ratios move by >1e-8; the
     # joint-fit offset (noise-free, ~1e-4 m) removes it
     assert np.max(np.abs(paper_like.errors)) > 1e-8
@@ -126,7 +125,7 @@ def noisy_draws(scipy_perigee):
     ests = []
     for seed in range(16):
         win = observation_window(S.with_noise(scipy_perigee, seed), None)
-        ests.append(linear(win, gm=GM, truth=truth, com_offset=S.COM))
+        ests.append(linear(win, gm=GM, truth=truth, options=LinearOptions(com_offset=S.COM)))
     return truth, ests
 
 
@@ -158,7 +157,7 @@ def test_spacing_choice_and_errors_in_variables(noisy_draws, scipy_perigee):
         win = observation_window(S.with_noise(scipy_perigee, seed, noise), None)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ObservabilityWarning)  # bias > 3 sigma: status -3
-            e = linear(win, gm=GM, com_offset=S.COM, spacing=1)
+            e = linear(win, gm=GM, options=LinearOptions(com_offset=S.COM, spacing=1))
         unc.append(np.array(e.meta["x_uncorrected"]) - truth)
         corrected.append(e.x - truth)
         pred = np.array(e.meta["eiv_bias_predicted"])
@@ -190,7 +189,7 @@ def test_principal_axis_spin_far_from_earth_is_not_observable():
     t = np.arange(0.0, 4000.0 + 1.0, 5.0)
     clean = S.simulate(t, omega0=5.82e-5 * axis, t_before=1.0e5)
     with pytest.warns(ObservabilityWarning):
-        est = linear(observation_window(S.with_noise(clean, 1), None), gm=GM, com_offset=S.COM)
+        est = linear(observation_window(S.with_noise(clean, 1), None), gm=GM, options=LinearOptions(com_offset=S.COM))
     assert est.status < 0
 
 
@@ -302,7 +301,7 @@ def test_octupole_bound_flags_the_degree2_bias_near_perigee(rubble):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ea = inv.invert_inertia(obs, method="linear", moments3="auto", octupole_bound=71.0)
-    assert ea.meta["torque_degree"] == 3 and "degree 3" in ea.meta["torque_degree_rule"]
+    assert ea.torque_degree == 3 and "degree 3" in ea.meta["torque_degree_rule"]
     np.testing.assert_allclose(ea.x, e3.x, rtol=0, atol=1e-12)
 
 
@@ -325,7 +324,7 @@ def test_octupole_bound_far_from_earth_is_not_flagged(rubble):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ea = inv.invert_inertia(obs, method="linear", moments3="auto", octupole_bound=71.0)
-    assert ea.meta["torque_degree"] == 2 and "degree 2" in ea.meta["torque_degree_rule"]
+    assert ea.torque_degree == 2 and "degree 2" in ea.meta["torque_degree_rule"]
 
 
 def test_octupole_bound_is_validated(scipy_perigee):

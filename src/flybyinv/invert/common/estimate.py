@@ -82,19 +82,40 @@ class _Common:
     covariance: np.ndarray | None = None
     covariance_reason: str = ""
     meta: dict = field(default_factory=dict)
+    flags: tuple = ()
+    torque_degree: int | None = None
+    force_model: str | None = None
+    options: object = None
 
     @property
     def success(self) -> bool:
         """True when ``status > 0`` (an answer the estimator stands behind)."""
         return self.status > 0
 
+    @property
+    def sigma(self) -> np.ndarray | None:
+        """Formal 1-sigma of ``x`` (square roots of the covariance's diagonal), None without a
+        covariance."""
+        return _sigmas(self)
+
 
 def _freeze_common(obj, dim):
+    """Freeze the arrays and lift the typed fields out of the builder's ``meta``: ``flags`` (the
+    checks that fired, appended to the given ones), ``torque_degree`` and ``force_model``."""
     set_ = object.__setattr__
     set_(obj, "history_x", frozen_array("history_x", obj.history_x, (-1, dim), finite=False))
     set_(obj, "history_f", frozen_array("history_f", obj.history_f, (-1,), finite=False))
     set_(obj, "covariance", _optional("covariance", obj.covariance, (dim, dim)))
-    set_(obj, "meta", dict(obj.meta))
+    meta = dict(obj.meta)
+    flags = tuple(dict(f) for f in obj.flags) + tuple(dict(f) for f in meta.pop("flags", ()))
+    set_(obj, "flags", flags)
+    degree = meta.pop("torque_degree", None)
+    if obj.torque_degree is None and degree is not None:
+        set_(obj, "torque_degree", int(degree))
+    model = meta.pop("force_model", None)
+    if obj.force_model is None and model is not None:
+        set_(obj, "force_model", str(model))
+    set_(obj, "meta", meta)
 
 
 def _common_dict(obj) -> dict:
@@ -103,7 +124,11 @@ def _common_dict(obj) -> dict:
         "method": obj.method, "seed": obj.seed, "status": obj.status, "message": obj.message,
         "success": obj.success, "covariance": obj.covariance,
         "covariance_reason": obj.covariance_reason, "history_f": obj.history_f,
-        "flags": obj.meta.get("flags", []), "meta": obj.meta,
+        "sigma": obj.sigma, "flags": list(obj.flags), "torque_degree": obj.torque_degree,
+        "force_model": obj.force_model,
+        "options": None if obj.options is None else obj.options.to_dict(),
+        "options_class": None if obj.options is None else type(obj.options).__name__,
+        "meta": obj.meta,
     }
 
 
@@ -181,8 +206,22 @@ class InertiaEstimate(_Common):
         Key of :data:`INERTIA_STATUS`; ``message`` its text.
     history_x, history_f : ndarray, shapes (nit+1, 5) and (nit+1,)
         Global best at every iteration (the paper's Figs. 2, 4, 8).
+    flags : tuple of dict
+        Every trust check that fired, ``{"status": code, "message": text}`` (status 0: a note
+        that does not change the status).
+    torque_degree : int or None
+        Degree of the gravity-gradient torque fitted (2: MacCullagh; 3: with the degree-3
+        moments).
+    force_model : str or None
+        Force model the estimator flew ("kepler" or the perturbation terms joined by "+"),
+        recorded by the front end.
+    options : EstimatorOptions or None
+        The estimator's options (:mod:`flybyinv.invert.common.options`), as run.
+    sigma : ndarray, shape (5,) or None
+        Formal 1-sigma of ``x`` (property, from ``covariance``).
     meta : dict
-        Window, samples used, stencil order, GM, search box, diagnostics.
+        Diagnostics (window, samples used, stencil, GM, search box, ...): for reading, not a
+        contract; what callers rely on is in the fields above.
     """
 
     x: np.ndarray = None
@@ -205,13 +244,6 @@ class InertiaEstimate(_Common):
         return _html_table(self, "ratio to Ixx")
 
     @property
-    def torque_degree(self) -> int | None:
-        """Degree of the gravity-gradient torque the estimator fitted (2: MacCullagh; 3: with
-        the degree-3 moments), from ``meta['torque_degree']``."""
-        deg = self.meta.get("torque_degree")
-        return None if deg is None else int(deg)
-
-    @property
     def inertia_tensor(self) -> np.ndarray:
         """The estimated tensor (3, 3) normalised to ``Ixx = 1`` (B axes)."""
         return inertia_from_ratios(self.x)
@@ -220,7 +252,7 @@ class InertiaEstimate(_Common):
         """JSON-ready dict (lists, plain floats; NaN/inf as None)."""
         return _jsonable({"family": "inertia", "names": list(self.names), "x": self.x,
                           "truth": self.truth, "errors": self.errors,
-                          "torque_degree": self.torque_degree, **_common_dict(self),
+                          **_common_dict(self),
                           "history_x": self.history_x})
 
 

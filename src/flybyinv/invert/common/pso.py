@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import EstimationError
+from .options import EstimatorOptions, choice, integer, option, options_class, real
 
 PSO_STATUS = {
     1: "converged: relative improvement of the global best below `ftol` for `patience` iterations",
@@ -223,3 +224,34 @@ def pso_minimize(fitness, bounds, *, n_particles: int = 50, max_iter: int = 2000
                      nfev=n_particles * (nit + 1), status=status, message=PSO_STATUS[status],
                      history_x=hist_x[:nit + 1].copy(), history_f=hist_f[:nit + 1].copy(),
                      wall_time=time.perf_counter() - t_wall)
+
+
+@options_class
+class PsoOptions(EstimatorOptions):
+    """The PSO settings of the paper's estimators (Sec. 2.5, Eqs. 17–18; :func:`pso_minimize`)."""
+
+    n_particles: int = option(50, "int", "swarm size (paper: 50)", check=integer(2))
+    max_iter: int = option(2000, "int", "largest number of iterations (paper: 2000)",
+                           check=integer(1))
+    w_start: float = option(0.8, "float", "inertia weight at the first iteration (paper: 0.8)",
+                            check=real(nonneg=True))
+    w_end: float = option(0.4, "float", "inertia weight at iteration `max_iter` (paper: 0.4)",
+                          check=real(nonneg=True))
+    c1: float = option(1.5, "float", "cognitive factor (paper: 1.5)", check=real(nonneg=True))
+    c2: float = option(1.5, "float", "social factor (paper: 1.5)", check=real(nonneg=True))
+    v_max_frac: float = option(0.2, "float", "velocity clamp, fraction of the box width",
+                               check=real(positive=True))
+    ftol: float = option(1e-12, "float", "relative improvement of the global best below which "
+                         "the swarm stops after `patience` iterations (0: off)",
+                         check=real(nonneg=True))
+    patience: int = option(100, "int", "window (iterations) of the `ftol` test",
+                           check=integer(1))
+    xtol: float = option(1e-12, "float", "swarm diameter (relative to the box) below which it "
+                         "stops", check=real(nonneg=True))
+    r_mode: str = option("particle", "str", "'particle': scalar r1, r2 per particle as typeset "
+                         "in Eq. 17; 'dimension': per-component draws",
+                         check=choice("particle", "dimension"))
+
+    def pso_settings(self) -> dict:
+        """The keyword arguments of :func:`pso_minimize`."""
+        return {name: getattr(self, name) for name in PsoOptions.names()}

@@ -52,7 +52,7 @@ NOISE_FREE = ("noise-free data (every sigma 0): the estimate is exact to its mod
 
 TRUST_STATUS = {
     STATUS_AT_BOUND: "at a search bound: the optimiser stopped at the edge of its box, the truth "
-                     "may lie outside (widen the bound named in meta['flags'], e.g. "
+                     "may lie outside (widen the bound named in the estimate's flags, e.g. "
                      "`diag_bounds`, or pass the body's real extent)",
     STATUS_MODEL_REJECTED: "model rejected: the fit statistics reject the model (a torque term "
                            "is missing, e.g. moments3=True, or the noise model is wrong)",
@@ -80,7 +80,8 @@ MOMENTS3_MIN_M = 1e-6
 
 def flag(meta: dict, status: int, code: int, message: str, category=EstimateWarning,
          stacklevel: int = 4) -> int:
-    """Record a failed check in ``meta['flags']``, warn, and return the new status."""
+    """Record a failed check in the builder's ``meta['flags']`` (the estimate lifts it into its
+    ``flags``), warn, and return the new status."""
     meta.setdefault("flags", []).append({"status": int(code), "message": message})
     warnings.warn(message, category, stacklevel=stacklevel)
     return code if status > 0 else status

@@ -8,7 +8,6 @@ checked options.
 
 from __future__ import annotations
 
-import inspect
 import math
 from dataclasses import dataclass, replace
 
@@ -245,105 +244,8 @@ def com_bounds(bounds) -> np.ndarray:
     return b
 
 
-def check_options(engine, options: dict, method: str, reserved=()) -> None:
-    """Every key of ``options`` must be a keyword of ``engine`` (not a front-end one)."""
-    params = inspect.signature(engine).parameters
-    allowed = sorted(k for k, p in params.items()
-                     if p.kind == p.KEYWORD_ONLY and k not in reserved)
-    for key in options:
-        if key not in allowed:
-            raise EstimationError(f"unknown option `{key}` for method={method!r}; allowed: "
-                                  f"{allowed}")
-
-
-def _positive_int(name, value, minimum):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise EstimationError(f"`{name}` must be an integer >= {minimum}, got {value!r}")
-
-
-def _nonneg(name, value):
-    if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value >= 0):
-        raise EstimationError(f"`{name}` must be a finite number >= 0, got {value!r}")
-
-
-def pso_options(options: dict) -> None:
-    """Shared PSO settings (paper Sec. 2.5)."""
-    _positive_int("n_particles", options.get("n_particles", 50), 2)
-    _positive_int("max_iter", options.get("max_iter", 2000), 1)
-    _positive_int("patience", options.get("patience", 100), 1)
-    for name in ("w_start", "w_end", "c1", "c2", "ftol", "xtol", "std_max_frac"):
-        if name in options:
-            _nonneg(name, options[name])
-    if options.get("r_mode", "particle") not in ("particle", "dimension"):
-        raise EstimationError(f"`r_mode` must be 'particle' or 'dimension', got "
-                              f"{options['r_mode']!r}")
-    if "v_max_frac" in options and not (options["v_max_frac"] > 0):
-        raise EstimationError(f"`v_max_frac` must be > 0, got {options['v_max_frac']!r}")
-
-
-def paper_pso_inertia_options(options: dict, truth) -> None:
-    """Options of ``invert_inertia(method="paper-pso")``."""
-    pso_options(options)
-    start = options.get("start", "prior-box")
-    if start not in ("prior-box", "truth-centred"):
-        raise EstimationError(f"`start` must be 'prior-box' or 'truth-centred', got {start!r}")
-    if start == "truth-centred" and truth is None:
-        raise EstimationError("`start='truth-centred'` (the paper's start) requires `truth=`")
-    db = options.get("diag_bounds")
-    if db is not None:
-        try:
-            lo, hi = (float(v) for v in db)
-        except (TypeError, ValueError):
-            lo = hi = math.nan
-        if not (0 <= lo < hi and math.isfinite(hi) and hi > 0.5):
-            raise EstimationError(f"`diag_bounds` must be (lo, hi) with 0 <= lo < hi and hi > 1/2 "
-                                  f"(Iyy + Izz >= Ixx), got {db!r}")
-    ob = options.get("offdiag_bound")
-    if ob is not None and not (isinstance(ob, (int, float, np.floating)) and math.isfinite(ob)
-                               and ob > 0):
-        raise EstimationError(f"`offdiag_bound` must be a finite number > 0 or None (the "
-                              f"physical bounds), got {ob!r}")
-    for name in ("truth_sigma_rel", "truth_sigma_abs", "snr_min", "bound_tol"):
-        if name in options:
-            _nonneg(name, options[name])
-    c = options.get("com_offset")
-    if c is not None and (np.shape(c) != (3,) or not np.all(np.isfinite(c))):
-        raise EstimationError(f"`com_offset` must be a finite (3,) vector in B (m), got {c!r}")
-    reading_options(options)
-
-
 SEARCHES = ("pso", "exact")
 """``search`` of ``method="paper-pso"``: the paper's swarm, or the fitness' exact minimiser."""
-
-
-def reading_options(options: dict) -> None:
-    """The reading of the paper's differentiation (Sec. 2.4.1): ``diff_step``, ``savgol_window``,
-    ``savgol_order``, ``search`` (:mod:`flybyinv.invert.inertia.euler_pso`, "Readings"). The
-    step's fit to the cadence is checked with the data (:func:`stencil_spacing`)."""
-    step = options.get("diff_step")
-    if step is not None and (isinstance(step, bool) or not isinstance(
-            step, (int, float, np.integer, np.floating)) or not math.isfinite(step)
-            or step <= 0):
-        raise EstimationError(f"`diff_step` must be a finite number of seconds > 0 (a whole "
-                              f"multiple of the cadence) or None (the cadence), got {step!r}")
-    win = options.get("savgol_window")
-    if win is not None and (isinstance(win, bool) or not isinstance(win, (int, np.integer))
-                            or win < 3 or win % 2 == 0):
-        raise EstimationError(f"`savgol_window` must be an odd integer >= 3 (samples) or None "
-                              f"(no pre-smoothing), got {win!r}")
-    if "savgol_order" in options and win is None:
-        raise EstimationError("`savgol_order` applies only with `savgol_window` (the "
-                              "Savitzky-Golay pre-smoothing); give both or neither")
-    order = options.get("savgol_order", 3)
-    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 0:
-        raise EstimationError(f"`savgol_order` must be an integer >= 0, got {order!r}")
-    if win is not None and order >= win:
-        raise EstimationError(f"`savgol_order` ({order}) must be below `savgol_window` "
-                              f"({win}): a polynomial through the window must be a fit")
-    if options.get("search", "pso") not in SEARCHES:
-        raise EstimationError(f"`search` must be one of {SEARCHES} ('pso': the paper's swarm; "
-                              f"'exact': the closed-form minimiser of the same fitness), got "
-                              f"{options['search']!r}")
 
 
 def stencil_spacing(win: ObservationWindow, diff_step) -> int:
@@ -377,16 +279,3 @@ def check_reading_span(win: ObservationWindow, order: int, spacing: int,
                               f"`diff_step` = {spacing} samples, `savgol_window`="
                               f"{savgol_window}) and needs {span + 2}; the window's longest "
                               f"pass holds {longest}")
-
-
-def paper_pso_com_options(options: dict, truth) -> None:
-    """Options of ``invert_com_offset(method="paper-pso")``."""
-    pso_options(options)
-    if "bound_tol" in options:
-        _nonneg("bound_tol", options["bound_tol"])
-    if options.get("objective", "auto") not in ("auto", "exact"):
-        raise EstimationError(f"`objective` must be 'auto' (checked quadratic surrogate of Eq. "
-                              f"16) or 'exact', got {options['objective']!r}")
-    x0 = options.get("x0")
-    if x0 is not None and np.shape(x0) != (options.get("n_particles", 50), 3):
-        raise EstimationError(f"`x0` must have shape (n_particles, 3), got {np.shape(x0)}")

@@ -8,7 +8,6 @@ Conventions as docs/design.md §5: tensor normalised to ``Ixx = 1``, ratios ``[I
 
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np
@@ -18,6 +17,7 @@ from ...core.invert.attitude_batch import T2_FROM_INERTIA
 from ...core.invert.euler_noise import unwhiten_rows, whiten_rows
 from ...core.rotation import quats_to_matrices
 from ...errors import EstimationError, ObservabilityWarning
+from .options import EstimatorOptions, option, options_class, real, vector3
 from .trust import moments3_mode
 
 FLOOR_REL = 1e-15
@@ -182,21 +182,31 @@ def gyro_jacobian(Ihat, w):
     return -skew(w @ Ihat.T) + skew(w) @ Ihat
 
 
-def validate_common(options, truth):
-    """Options shared by linear / integral / batch."""
-    for name in ("snr_min", "std_max"):
-        if name in options:
-            v = options[name]
-            if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v) and v > 0):
-                raise EstimationError(f"`{name}` must be a finite number > 0, got {v!r}")
-    moments3_mode(options.get("moments3", "auto"))
-    c = options.get("com_offset", "fit")
-    if isinstance(c, str):
-        if c != "fit":
-            raise EstimationError(f"`com_offset` must be 'fit', None, a (3,) vector in B (m) or "
-                                  f"a ComOffsetEstimate, got {c!r}")
-    elif c is not None:
-        v = np.asarray(getattr(c, "x", c), dtype=float)
-        if v.shape != (3,) or not np.all(np.isfinite(v)):
-            raise EstimationError(f"`com_offset` must be a finite (3,) vector in B (m), got "
-                                  f"{c!r}")
+def check_moments3(name, v):
+    """The ``moments3`` option: True, False or "auto"."""
+    moments3_mode(v)
+
+
+def _moments3_truth(name, v):
+    if v is not None and np.shape(v) != (10,):
+        raise EstimationError(f"`{name}` must be the ten T3 / Ixx (m), got shape {np.shape(v)}")
+
+
+@options_class
+class WlsOptions(EstimatorOptions):
+    """Options shared by the least-squares inertia estimators ("linear", "integral",
+    "batch")."""
+
+    com_offset: object = option("fit", "'fit', None, (3,) or ComOffsetEstimate", "centre-of-"
+                                "mass offset in ``r_B = R^T r_o + c``: 'fit' runs the joint "
+                                "orbit + offset fit on the same window; None: the reference "
+                                "point (the paper)", check=vector3(strings=("fit",)))
+    moments3: bool | str = option(False, "bool or 'auto'", "estimate the seven observable "
+                                  "degree-3 moments too (torque degree 3); 'auto': keep them "
+                                  "when significant", check=check_moments3)
+    moments3_truth: tuple | None = option(None, "(10,) or None", "true T3 / Ixx (m), for the "
+                                          "moments' errors", check=_moments3_truth)
+    snr_min: float = option(10.0, "float", "response test: status -1 below this signal-to-"
+                            "noise", check=real(positive=True))
+    std_max: float = option(0.01, "float", "conditioning test: status -2 when a ratio's "
+                            "1-sigma exceeds it", check=real(positive=True))

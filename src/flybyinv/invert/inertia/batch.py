@@ -55,130 +55,70 @@ import warnings
 import numpy as np
 
 from ...errors import EstimationError
-from ..attitude import STEP_TOL
 from ..common.estimate import InertiaEstimate
+from ..common.options import force_model
 from ..common.segments import has_gaps
 from ..common.trust import STATUS_MODEL_REJECTED, fit_torque_degree, moments3_mode
 from .batch_fit import PAPER_STEP, STATUS, ArcFit  # noqa: F401  (the estimator's tables)
 from .batch_problem import BatchProblem  # noqa: F401  (imported from here by tests, offset)
-from .batch_setup import (  # noqa: F401  (validate_options: the registry's entry point)
-    normal_inverse,
-    validate_options,
-)
-from .batch_starts import N_STARTS, prefer_staged, staged_fit
+from .batch_setup import BatchOptions, normal_inverse
+from .batch_starts import prefer_staged, staged_fit
 
 _normal_inverse = normal_inverse  # the name other modules import
 
 
-def batch(win, *, gm, truth=None, gen=None, seed=None, moments3="auto", moments3_truth=None,
-          orbit=None, start=None, max_step=None, consider_orbit=True, max_nfev=30,
-          snr_min=10.0, std_max=0.01, com_offset="fit",
-          moments3_prior=None, perturbations=None, dense=True, share_start=True,
-          step_tol=STEP_TOL, start_stride="auto", starts="auto",
-          n_starts=N_STARTS, mass_change_check=None) -> InertiaEstimate:
-    """Engine of ``invert_inertia(method="batch")`` (module docstring); see
-    :func:`fit_attitude_arc` for the options. ``mass_change_check``: candidate times ``t_c``
-    (s) of a change in the mass distribution, tested on the result
-    (:func:`flybyinv.invert.inertia.change_bound.flag_mass_change`; status -8 when significant)."""
-    est, _, _ = fit_attitude_arc(win, gm=gm, truth=truth, gen=gen, seed=seed, moments3=moments3,
-                                 moments3_truth=moments3_truth, orbit=orbit, start=start,
-                                 moments3_prior=moments3_prior,
-                                 max_step=max_step, consider_orbit=consider_orbit,
-                                 max_nfev=max_nfev, snr_min=snr_min, std_max=std_max,
-                                 com_offset=com_offset, perturbations=perturbations,
-                                 dense=dense, share_start=share_start, step_tol=step_tol,
-                                 start_stride=start_stride, starts=starts, n_starts=n_starts)
-    if mass_change_check is not None:
+def batch(win, *, gm, truth=None, gen=None, seed=None,
+          options: BatchOptions | None = None) -> InertiaEstimate:
+    """Engine of ``invert_inertia(method="batch")`` (module docstring; :class:`BatchOptions`);
+    see :func:`fit_attitude_arc`. ``options.mass_change_check``: candidate times ``t_c`` (s) of a
+    change in the mass distribution, tested on the result
+    (:func:`flybyinv.invert.inertia.change_bound.flag_mass_change`; status -8 when
+    significant)."""
+    o = BatchOptions() if options is None else options
+    est, _, _ = fit_attitude_arc(win, gm=gm, truth=truth, gen=gen, seed=seed, options=o)
+    if o.mass_change_check is not None:
         from .change_bound import flag_mass_change  # builds on this module's set-up
-        est = flag_mass_change(est, win, gm=gm, t_grid=mass_change_check, orbit=orbit,
-                               perturbations=perturbations)
+        est = flag_mass_change(est, win, gm=gm, t_grid=o.mass_change_check, orbit=o.orbit,
+                               perturbations=force_model(o.perturbations))
     return est
 
 
-def fit_attitude_arc(win, *, gm, truth=None, gen=None, seed=None, moments3="auto",
-                     moments3_truth=None, orbit=None, start=None, max_step=None,
-                     consider_orbit=True, max_nfev=30, snr_min=10.0, std_max=0.01,
-                     com_offset="fit", moments3_prior=None, perturbations=None, dense=True,
-                     share_start=True, step_tol=STEP_TOL, start_stride="auto", starts="auto",
-                     n_starts=N_STARTS):
+def fit_attitude_arc(win, *, gm, truth=None, gen=None, seed=None,
+                     options: BatchOptions | None = None):
     """The batch fit; returns ``(InertiaEstimate, q_fit (n, 4), omega_fit (n, 3))``.
 
-    Options
-    -------
-    moments3 : bool or "auto"
-        Estimate the seven observable degree-3 moments too (torque degree 3); "auto" (default):
-        fit them and keep them when significant
-        (:func:`flybyinv.invert.common.trust.fit_torque_degree`); staged, also when the ratios
-        move between the degrees beyond their sigma or an octupole under 10 m would bias the
-        degree-2 ratios by 0.3 sigma (:func:`flybyinv.invert.inertia.batch_starts.choose_degree`).
-    starts : "auto", "staged" or "closed-form"
-        How the fit is started (docs/method-notes.md, "Starts of the batch fit").
-        "closed-form": the degree-3 fit from the closed-form estimate, then (``moments3="auto"``)
-        the degree-2 refit from it — one start, the fast path on continuous arcs. "staged": a
-        degree-2 first pass (several starts when the closed form is unreliable), then the
-        degree-3 fit started from it, with a fall-back to the degree-2 answer
-        (:func:`flybyinv.invert.inertia.batch_starts.staged_fit`). "auto" (default): staged on
-        data with gaps; on continuous arcs the closed-form path, staged again when its result
-        is rejected by the model-adequacy test.
-    n_starts : int
-        Most degree-2 starts of the staged pass (closed form of all passes, of each pass, then
-        draws from ``gen``); default :data:`~flybyinv.invert.inertia.batch_starts.N_STARTS`.
-    gen : numpy.random.Generator, optional
-        Source of the staged pass's random starts (drawn only when the deterministic starts do
-        not agree; the draws are recorded). None: ``default_rng(seed)`` (``seed`` None: 0).
-    moments3_truth : (10,), optional
-        True ``T3 / Ixx`` (m) for the moments' errors.
-    moments3_prior : ((10,), float or (7,)), optional
-        Gaussian prior on the octupole from the shape model: ten ``T3 / Ixx`` (m, e.g. of the
-        homogeneous-density body of the same shape) and the 1-sigma (m) of each of the seven
-        observable coordinates. Off by default (the estimate then uses the data alone).
-    orbit : ComOffsetEstimate ("joint"), dict(r0, v0, t0[, covariance]) or None
-        Centre-of-mass orbit; None runs the joint fit on the same window.
-    start : InertiaEstimate or (5,) ratios, optional
-        Starting ratios; default the closed-form ("linear") estimate on the same window.
-    max_step : float, optional
-        Largest RK4 step (s). Default: no cap on the graded steps, 5 s on the samples' grid.
-    dense : bool
-        Steps from the dynamics with dense output at the samples, checked to ``step_tol``
-        (default); False: the samples' grid, every interval cut into steps <= ``max_step``.
-    share_start : bool
-        ``moments3="auto"``: start the degree-2 refit from the degree-3 solution, on the same
-        orbit and grid (default); False: recompute both, as a fresh fit.
-    step_tol : float
-        Bound on the propagation error as the norm of the whitened model error it leaves in the
-        residuals (:func:`flybyinv.invert.attitude.checked_arc`; 0.01: no parameter moves by
-        more than 1 % of its sigma).
-    start_stride : int or "auto"
-        The closed-form start uses every k-th sample ("auto": :data:`START_CADENCE`; 1: all).
-    consider_orbit : bool
-        Add the orbit's covariance (consider covariance; needs the orbit's covariance).
-    max_nfev, snr_min, std_max
-        Least-squares evaluations; response and conditioning tests (as "linear").
-    com_offset
-        Passed to the closed-form start (default "fit").
-    perturbations : Perturbations or metadata record, optional
-        Force model of the orbit and the extra tidal torques (Earth J2, Moon, Sun; issue 8);
-        :func:`~flybyinv.invert.invert_inertia` passes the observations' by default.
+    The options (:class:`BatchOptions`) that shape the strategy:
+
+    * ``moments3`` "auto" (default): fit the degree-3 moments and keep them when significant
+      (:func:`flybyinv.invert.common.trust.fit_torque_degree`); staged, also when the ratios
+      move between the degrees beyond their sigma or an octupole under 10 m would bias the
+      degree-2 ratios by 0.3 sigma (:func:`flybyinv.invert.inertia.batch_starts.choose_degree`).
+    * ``starts`` "closed-form": the degree-3 fit from the closed-form estimate, then
+      (``moments3="auto"``) the degree-2 refit from it — one start, the fast path on continuous
+      arcs. "staged": a degree-2 first pass (several starts when the closed form is
+      unreliable), then the degree-3 fit started from it, with a fall-back to the degree-2
+      answer (:func:`flybyinv.invert.inertia.batch_starts.staged_fit`). "auto" (default):
+      staged on data with gaps; on continuous arcs the closed-form path, staged again when its
+      result is rejected by the model-adequacy test.
+    * ``gen`` (numpy.random.Generator, optional): source of the staged pass's random starts
+      (drawn only when the deterministic starts do not agree; the draws are recorded). None:
+      ``default_rng(seed)`` (``seed`` None: 0).
     """
-    kw = {"win": win, "gm": gm, "truth": truth, "seed": seed, "moments3_truth": moments3_truth,
-          "orbit": orbit, "start": start, "max_step": max_step,
-          "consider_orbit": consider_orbit, "max_nfev": max_nfev, "snr_min": snr_min,
-          "std_max": std_max, "com_offset": com_offset, "moments3_prior": moments3_prior,
-          "perturbations": perturbations, "dense": dense, "step_tol": step_tol,
-          "start_stride": start_stride}
+    o = BatchOptions() if options is None else options
+    kw = {"win": win, "gm": gm, "truth": truth, "seed": seed, "options": o}
     gen = np.random.default_rng(0 if seed is None else seed) if gen is None else gen
-    if starts == "staged" or (starts == "auto" and has_gaps(win.t)):
-        return staged_fit(ArcFit(**kw), moments3, gen, n_starts)[:3]
-    res = fit_torque_degree(_fit_fixed, moments3, warm=_shared_from if share_start else None,
-                            **kw)
-    if (starts == "auto" and start is None and moments3_mode(moments3) == "auto"
+    if o.starts == "staged" or (o.starts == "auto" and has_gaps(win.t)):
+        return staged_fit(ArcFit(**kw), o.moments3, gen, o.n_starts)[:3]
+    res = fit_torque_degree(_fit_fixed, o.moments3,
+                            warm=_shared_from if o.share_start else None, **kw)
+    if (o.starts == "auto" and o.start is None and moments3_mode(o.moments3) == "auto"
             and res[0].status == STATUS_MODEL_REJECTED):
         # the closed-form start may have led the fit into a wrong basin: degree 2 first, on
         # the same orbit
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            alt = staged_fit(ArcFit(**{**kw, "orbit_record": res[3]["orbit"]}), moments3, gen,
-                             n_starts)
+            alt = staged_fit(ArcFit(**kw, orbit_record=res[3]["orbit"]), o.moments3, gen,
+                             o.n_starts)
         if prefer_staged(res[0], alt[0]):
             for w in caught:
                 warnings.warn(w.message, w.category, stacklevel=2)
@@ -194,8 +134,8 @@ def _shared_from(res):
 
 
 def _fit_fixed(*, moments3, shared=None, **kw):
-    """The batch fit at a fixed torque degree from the closed-form (or given) start (options
-    as :func:`fit_attitude_arc`); ``shared``: orbit, grid and start from a previous fit of the
+    """The batch fit at a fixed torque degree from the closed-form (or given) start
+    (:func:`fit_attitude_arc`); ``shared``: orbit, grid and start from a previous fit of the
     same data (``share_start``). Returns ``(estimate, q_fit, omega_fit, shared record)``."""
     fit = ArcFit(**kw, orbit_record=None if shared is None else shared["orbit"])
     win, start = fit.win, fit.start

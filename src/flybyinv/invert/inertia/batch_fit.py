@@ -20,10 +20,11 @@ import numpy as np
 from ...body.mass_model import RATIO_NAMES
 from ...core.rotation import quat_multiply, rotvec_to_quat
 from ...errors import EstimationError
-from ..attitude import STEP_TOL, AttitudeArc, checked_arc
+from ..attitude import AttitudeArc, checked_arc
 from ..common import moments3 as M3
 from ..common.adequacy import check_model, fit_statistics
 from ..common.estimate import InertiaEstimate
+from ..common.options import force_model
 from ..common.trust import TRUST_STATUS
 from ..common.wls import (
     FLOOR_REL,
@@ -32,9 +33,15 @@ from ..common.wls import (
     sigma_floors,
     warn_status,
 )
-from ..orbit_perturbed import perturbations_from
 from .batch_problem import BatchProblem
-from .batch_setup import normal_inverse_gram, orbit_from, start_stride_for, thin_window
+from .batch_setup import (
+    BatchOptions,
+    normal_inverse_gram,
+    orbit_from,
+    start_stride_for,
+    thin_window,
+)
+from .linear import LinearOptions
 from .segmented import linear_start
 
 STATUS = {
@@ -54,28 +61,26 @@ PAPER_STEP = 5.0
 class ArcFit:
     """One batch problem's set-up, shared by the fits of a strategy: the orbit (joint fit or
     given), the data's sigmas, the closed-form start, the RK4 grid; :meth:`problem` and
-    :meth:`finish` turn a start into an estimate (options as :func:`fit_attitude_arc`)."""
+    :meth:`finish` turn a start into an estimate (:class:`BatchOptions`)."""
 
-    def __init__(self, *, win, gm, truth, seed, moments3_truth, orbit, start, max_step,
-                 consider_orbit, max_nfev, snr_min, std_max, com_offset, moments3_prior,
-                 perturbations=None, dense=True, step_tol=STEP_TOL, start_stride="auto",
-                 orbit_record=None):
+    def __init__(self, *, win, gm, truth, seed, options: BatchOptions, orbit_record=None):
         self.t_wall = time.perf_counter()
         n = win.t.size
         if n < 4:
             raise EstimationError(f"the batch fit needs at least 4 samples, got {n}")
+        o = self.options = options
         self.win, self.gm, self.truth, self.seed = win, gm, truth, seed
-        self.moments3_truth, self.moments3_prior = moments3_truth, moments3_prior
-        self.max_step, self.dense, self.step_tol = max_step, dense, step_tol
-        self.max_nfev, self.snr_min, self.std_max = max_nfev, snr_min, std_max
-        self.consider_orbit, self.start = consider_orbit, start
+        self.moments3_truth, self.moments3_prior = o.moments3_truth, o.moments3_prior
+        self.max_step, self.dense, self.step_tol = o.max_step, o.dense, o.step_tol
+        self.max_nfev, self.snr_min, self.std_max = o.max_nfev, o.snr_min, o.std_max
+        self.consider_orbit, self.start = o.consider_orbit, o.start
         _s_r, _s_v, self.s_att, self.s_w, self.noise_free = sigma_floors(win)
-        self.pert = perturbations_from(perturbations)
-        self.orbit = (orbit_from(orbit, win, gm, self.pert) if orbit_record is None
+        self.pert = force_model(o.perturbations)
+        self.orbit = (orbit_from(o.orbit, win, gm, self.pert) if orbit_record is None
                       else orbit_record)
-        self.orbit_option = orbit
-        self.com_offset = com_offset
-        self.stride = start_stride_for(win.t, start_stride)
+        self.orbit_option = o.orbit
+        self.com_offset = o.com_offset
+        self.stride = start_stride_for(win.t, o.start_stride)
         self.arc = self.step_info = None
         self.messages = STATUS
 
@@ -97,7 +102,8 @@ class ArcFit:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 return linear_start(thin_window(self.win, self.stride), gm=self.gm,
-                                    com_offset=self.offset_for_start(), moments3=moments3)
+                                    options=LinearOptions(com_offset=self.offset_for_start(),
+                                                          moments3=moments3))
         except EstimationError:
             return None
 

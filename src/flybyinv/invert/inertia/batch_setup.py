@@ -5,21 +5,32 @@ validation."""
 from __future__ import annotations
 
 import functools
-import math
 
 import numpy as np
 
 from ...errors import EstimationError
 from ..attitude import STEP_TOL
-from ..common.wls import r_factor, validate_common
+from ..common.options import (
+    boolean,
+    check_force_model,
+    choice,
+    integer,
+    option,
+    options_class,
+    real,
+)
+from ..common.wls import WlsOptions, check_moments3, r_factor
 from ..orbit import joint_fit
-from ..orbit_perturbed import PerturbedJointModel, perturbations_from
+from ..orbit_perturbed import PerturbedJointModel
 
 START_CADENCE = 20.0
 """``start_stride="auto"``: the closed-form start uses every k-th sample, k the largest with a
 thinned interval <= 20 s and >= 2000 samples left (the start only has to converge: measured on
 the paper's arcs at k = 4, the same minimum to 1e-7 sigma at one more evaluation)."""
 
+
+N_STARTS = 6
+"""Most degree-2 fits of the staged pass (deterministic starts first, then random draws)."""
 
 STARTS = ("auto", "staged", "closed-form")
 """Values of the batch fit's ``starts`` option
@@ -96,57 +107,97 @@ def normal_inverse_gram(G, J):
     return 0.5 * (cov + cov.T), s / s[0], singular
 
 
-def validate_options(options, truth):
-    """Options of ``invert_inertia(method="batch")``."""
-    validate_common(options, truth)
-    perturbations_from(options.get("perturbations"))
-    ms = options.get("max_step")
-    if ms is not None and not (isinstance(ms, (int, float)) and math.isfinite(ms) and ms > 0):
-        raise EstimationError(f"`max_step` must be a finite number of seconds > 0, got {ms!r}")
-    for name in ("dense", "share_start"):
-        if not isinstance(options.get(name, True), (bool, np.bool_)):
-            raise EstimationError(f"`{name}` must be True or False, got {options[name]!r}")
-    ss = options.get("start_stride", "auto")
-    if ss != "auto" and (isinstance(ss, bool) or not isinstance(ss, (int, np.integer))
-                         or ss < 1):
-        raise EstimationError(f"`start_stride` must be 'auto' or an integer >= 1, got {ss!r}")
-    tol = options.get("step_tol", STEP_TOL)
-    if isinstance(tol, bool) or not (isinstance(tol, (int, float)) and math.isfinite(tol)
-                                     and tol > 0):
-        raise EstimationError(f"`step_tol` must be a finite number > 0, got {tol!r}")
-    st_mode = options.get("starts", "auto")
-    if not isinstance(st_mode, str) or st_mode not in STARTS:
-        raise EstimationError(f"`starts` must be one of {', '.join(map(repr, STARTS))}, got "
-                              f"{st_mode!r}")
-    ns = options.get("n_starts", 1)
-    if isinstance(ns, bool) or not isinstance(ns, (int, np.integer)) or ns < 1:
-        raise EstimationError(f"`n_starts` must be an integer >= 1, got {ns!r}")
-    mn = options.get("max_nfev", 30)
-    if isinstance(mn, bool) or not isinstance(mn, (int, np.integer)) or mn < 1:
-        raise EstimationError(f"`max_nfev` must be an integer >= 1, got {mn!r}")
-    st = options.get("start")
-    if st is not None:
-        v = np.asarray(getattr(st, "x", st), dtype=float)
-        if v.shape != (5,) or not np.all(np.isfinite(v)):
-            raise EstimationError("`start` must be an InertiaEstimate or five finite ratios")
-    pr = options.get("moments3_prior")
-    if pr is not None:
-        try:
-            m_p, s_p = pr
-            m_p = np.asarray(m_p, dtype=float)
-            s_p = np.broadcast_to(np.asarray(s_p, dtype=float), (7,))
-        except (TypeError, ValueError):
-            raise EstimationError("`moments3_prior` must be (ten T3/Ixx in m, sigma in m)") \
-                from None
-        if m_p.shape != (10,) or not np.all(np.isfinite(m_p)) or not np.all(s_p > 0):
-            raise EstimationError("`moments3_prior` must be (ten finite T3/Ixx in m, sigma > 0)")
-    orb = options.get("orbit")
-    if orb is not None and not hasattr(orb, "meta"):
-        try:
-            d = dict(orb)
-            for key in ("r0", "v0", "t0"):
-                d[key]
-        except (TypeError, KeyError, ValueError):
-            raise EstimationError("`orbit` must be a ComOffsetEstimate from method='joint' or "
-                                  "a dict with r0 (3,), v0 (3,), t0 (s) and optionally "
-                                  "covariance (6, 6)") from None
+def _start(name, v):
+    if v is None:
+        return
+    x = np.asarray(getattr(v, "x", v), dtype=float) if not isinstance(v, str) else np.zeros(0)
+    if x.shape != (5,) or not np.all(np.isfinite(x)):
+        raise EstimationError(f"`{name}` must be an InertiaEstimate or five finite ratios")
+
+
+def _moments3_prior(name, v):
+    if v is None:
+        return
+    try:
+        m_p, s_p = v
+        m_p = np.asarray(m_p, dtype=float)
+        s_p = np.broadcast_to(np.asarray(s_p, dtype=float), (7,))
+    except (TypeError, ValueError):
+        raise EstimationError(f"`{name}` must be (ten T3/Ixx in m, sigma in m)") from None
+    if m_p.shape != (10,) or not np.all(np.isfinite(m_p)) or not np.all(s_p > 0):
+        raise EstimationError(f"`{name}` must be (ten finite T3/Ixx in m, sigma > 0)")
+
+
+def _orbit(name, v):
+    if v is None or hasattr(v, "meta"):
+        return
+    try:
+        d = dict(v)
+        for key in ("r0", "v0", "t0"):
+            d[key]
+    except (TypeError, KeyError, ValueError):
+        raise EstimationError(f"`{name}` must be a ComOffsetEstimate from method='joint' or a "
+                              "dict with r0 (3,), v0 (3,), t0 (s) and optionally covariance "
+                              "(6, 6)") from None
+
+
+def _times(name, v):
+    if v is None:
+        return
+    t = np.atleast_1d(np.asarray(v, dtype=float)) if not isinstance(v, str) else np.zeros(0)
+    if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)):
+        raise EstimationError(f"`{name}` must be None or finite times (s), got {v!r}")
+
+
+@options_class
+class BatchOptions(WlsOptions):
+    """Options of ``invert_inertia(method="batch")``: batch least squares of the attitude arc
+    (:mod:`flybyinv.invert.inertia.batch`; docs/method-notes.md, "Starts of the batch fit")."""
+
+    method = "batch"
+    moments3: bool | str = option("auto", "bool or 'auto'", "fit the seven observable degree-3 "
+                                  "moments; 'auto': keep them when significant, staged also "
+                                  "when an octupole under 10 m would bias the degree-2 ratios "
+                                  "by 0.3 sigma", check=check_moments3)
+    moments3_prior: tuple | None = option(None, "((10,), float or (7,)) or None", "Gaussian "
+                                          "prior on the octupole from the shape model: ten "
+                                          "T3 / Ixx (m) and the 1-sigma (m) of each of the seven "
+                                          "observable coordinates; None: the data alone",
+                                          check=_moments3_prior)
+    orbit: object = option(None, "ComOffsetEstimate, dict or None", "centre-of-mass orbit "
+                           "(method='joint' estimate, or dict r0, v0, t0[, covariance]); None: "
+                           "the joint fit on the same window", check=_orbit)
+    start: object = option(None, "InertiaEstimate, (5,) or None", "starting ratios; None: the "
+                           "closed-form ('linear') estimate on the same window", check=_start)
+    max_step: float | None = option(None, "float or None", "largest RK4 step (s); None: no cap "
+                                    "on the graded steps, 5 s on the samples' grid",
+                                    check=real(positive=True, none=True))
+    consider_orbit: bool = option(True, "bool", "add the orbit's covariance (consider "
+                                  "covariance; needs the orbit's covariance)", check=boolean())
+    max_nfev: int = option(30, "int", "least-squares evaluations", check=integer(1))
+    perturbations: object = option("data", "'data', None or Perturbations", "force model of "
+                                   "the orbit and the extra tidal torques; 'data': the "
+                                   "observations' own; None: Kepler orbit, Earth's torque",
+                                   check=check_force_model)
+    dense: bool = option(True, "bool", "steps from the dynamics with dense output at the "
+                         "samples, checked to `step_tol`; False: the samples' grid cut into "
+                         "steps <= `max_step`", check=boolean())
+    share_start: bool = option(True, "bool", "moments3='auto': start the degree-2 refit from "
+                               "the degree-3 solution on the same orbit and grid",
+                               check=boolean())
+    step_tol: float = option(STEP_TOL, "float", "bound on the propagation error as the norm of "
+                             "the whitened model error it leaves in the residuals",
+                             check=real(positive=True))
+    start_stride: int | str = option("auto", "int or 'auto'", "the closed-form start uses "
+                                     "every k-th sample ('auto': START_CADENCE; 1: all)",
+                                     check=integer(1, auto=True))
+    starts: str = option("auto", "str", "'closed-form': one start; 'staged': degree 2 first "
+                         "(several starts when the closed form is unreliable); 'auto': staged "
+                         "on data with gaps or when the closed-form path is rejected",
+                         check=choice(*STARTS))
+    n_starts: int = option(N_STARTS, "int", "most degree-2 starts of the staged pass",
+                           check=integer(1))
+    mass_change_check: tuple | None = option(None, "times (s) or None", "candidate times t_c "
+                                             "of a change in the mass distribution, tested on "
+                                             "the result (status -8 when significant)",
+                                             check=_times)

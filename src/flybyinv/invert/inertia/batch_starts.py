@@ -70,11 +70,8 @@ from ..common.trust import (
     moments3_mode,
     moments3_rule,
 )
-from .batch_setup import normal_inverse
+from .batch_setup import N_STARTS, normal_inverse
 from .linear_errors import BIAS_MAX_FRAC, OCTUPOLE_SMALL_M
-
-N_STARTS = 6
-"""Most degree-2 fits of the staged pass (deterministic starts first, then random draws)."""
 
 SAME_MINIMUM = 0.1
 """Two solutions are the same minimum when every ratio agrees within this many sigma (LM

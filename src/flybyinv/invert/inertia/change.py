@@ -46,7 +46,7 @@ from ..attitude import STEP_TOL, AttitudeArc, right_jacobian
 from ..common.validate import ObservationWindow, observation_window
 from ..common.wls import inertia_matrix
 from .batch_fit import PAPER_STEP, ArcFit
-from .batch_setup import normal_inverse
+from .batch_setup import BatchOptions, normal_inverse
 
 CHANGE_NAMES = ("dIxx/Ixx", "dIyy/Ixx", "dIzz/Ixx", "dIxy/Ixx", "dIxz/Ixx", "dIyz/Ixx")
 """The six change parameters ``dI / Ixx-`` (``Ixx-`` before the change)."""
@@ -264,10 +264,9 @@ def setup(win, *, gm, orbit=None, perturbations=None, start=None, dense=True,
     """The rigid set-up (orbit, sigmas, closed-form start, checked grid) of the batch fit."""
     if not isinstance(win, ObservationWindow):
         win = observation_window(win, None)
-    fit = ArcFit(win=win, gm=gm, truth=None, seed=None, moments3_truth=None, orbit=orbit,
-                 start=start, max_step=max_step, consider_orbit=False, max_nfev=50,
-                 snr_min=10.0, std_max=0.01, com_offset="fit", moments3_prior=None,
-                 perturbations=perturbations, dense=dense, step_tol=step_tol)
+    fit = ArcFit(win=win, gm=gm, truth=None, seed=None, options=BatchOptions(
+        orbit=orbit, start=start, max_step=max_step, consider_orbit=False, max_nfev=50,
+        perturbations=perturbations, dense=dense, step_tol=step_tol))
     if start is None:
         lin = fit.closed_form(False)
         if lin is None:

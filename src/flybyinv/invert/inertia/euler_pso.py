@@ -60,9 +60,10 @@ from ...core.invert.euler import euler_design_matrix, euler_fitness_naive
 from ...core.rotation import quats_to_matrices
 from ...errors import EstimationError, ObservabilityWarning
 from ..common.estimate import INERTIA_STATUS, InertiaEstimate
-from ..common.pso import PSOResult, pso_minimize
+from ..common.options import boolean, choice, integer, member, option, options_class, real, vector3
+from ..common.pso import PsoOptions, PSOResult, pso_minimize
 from ..common.segments import filtered_per_segment, stencil_per_segment
-from ..common.stencil import derivative_kernel, kernel_noise_gain, noise_gain
+from ..common.stencil import ORDERS, derivative_kernel, kernel_noise_gain, noise_gain
 from ..common.trust import BOUND_TOL, STATUS_AT_BOUND, check_bounds, flag
 from ..common.validate import check_reading_span, stencil_spacing
 
@@ -247,13 +248,85 @@ def exact_minimiser(fit: EulerResidual, t_start: float) -> PSOResult:
                      history_f=np.array([fun]), wall_time=time.perf_counter() - t_start)
 
 
-def paper_pso(win, *, gm, truth=None, gen, seed, order=4, diff_step=None, savgol_window=None,
-              savgol_order=3, search="pso", start="prior-box",
-              diag_bounds=None, offdiag_bound=None, bound_tol=BOUND_TOL, truth_sigma_rel=0.1,
-              truth_sigma_abs=1e-3, com_offset=None, polish=False, snr_min=10.0,
-              std_max_frac=0.01, n_particles=50, max_iter=2000, w_start=0.8, w_end=0.4,
-              c1=1.5, c2=1.5, v_max_frac=0.2, ftol=1e-12, patience=100,
-              xtol=1e-12, r_mode="particle") -> InertiaEstimate:
+def _diag_bounds(name, v):
+    if v is None:
+        return
+    try:
+        lo, hi = (float(x) for x in v)
+    except (TypeError, ValueError):
+        lo = hi = float("nan")
+    if not (0 <= lo < hi and np.isfinite(hi) and hi > 0.5):
+        raise EstimationError(f"`{name}` must be (lo, hi) with 0 <= lo < hi and hi > 1/2 "
+                              f"(Iyy + Izz >= Ixx), got {v!r}")
+
+
+@options_class
+class PaperPsoInertiaOptions(PsoOptions):
+    """Options of ``invert_inertia(method="paper-pso")``: the Euler residual minimised by the
+    paper's PSO (Sec. 2.4.1), with the reading of its differentiation (module docstring,
+    "Readings")."""
+
+    method = "paper-pso"
+    order: int = option(4, "int", "order of the central-difference stencil (4: five points)",
+                        check=member(ORDERS))
+    diff_step: float | None = option(None, "float or None", "stencil step (s, a whole multiple "
+                                     "of the cadence); None: the cadence",
+                                     check=real(positive=True, none=True))
+    savgol_window: int | None = option(None, "int or None", "odd number of samples of a "
+                                       "Savitzky-Golay pre-smoothing of omega; None: none",
+                                       check=integer(3, odd=True, none=True))
+    savgol_order: int | None = option(None, "int or None", "degree of that smoothing (None: 3; "
+                                      "only with `savgol_window`)",
+                                      check=integer(0, none=True))
+    search: str = option("pso", "str", "'pso': the paper's swarm; 'exact': the closed-form "
+                         "minimiser of the same fitness (status 4)", check=choice("pso", "exact"))
+    start: str = option("prior-box", "str", "initial swarm: 'prior-box' or 'truth-centred' "
+                        "(the paper's; needs the truth)",
+                        check=choice("prior-box", "truth-centred"))
+    diag_bounds: tuple | None = option(None, "(lo, hi) or None", "box of Iyy/Ixx, Izz/Ixx; "
+                                       "None: the physical box (0, 10]", check=_diag_bounds)
+    offdiag_bound: float | None = option(None, "float or None", "half-width of the box of the "
+                                         "products; None: the bounds implied by positive "
+                                         "definiteness (:func:`prior_box`)",
+                                         check=real(positive=True, none=True))
+    bound_tol: float = option(BOUND_TOL, "float", "a solution within this fraction of the box "
+                              "width of a bound is status -4", check=real(nonneg=True))
+    truth_sigma_rel: float = option(0.1, "float", "relative spread of the truth-centred start",
+                                    check=real(nonneg=True))
+    truth_sigma_abs: float = option(1e-3, "float", "absolute spread of the truth-centred start "
+                                    "(ratios near zero)", check=real(nonneg=True))
+    com_offset: tuple | None = option(None, "(3,) or None", "known centre-of-mass offset in B "
+                                      "(m); None: the reference point", check=vector3())
+    polish: bool = option(False, "bool", "replace the PSO answer by the exact least-squares "
+                          "minimiser when it is better (reported)", check=boolean())
+    snr_min: float = option(10.0, "float", "response test: RMS |omega_dot| over its noise floor "
+                            "(status -1 below)", check=real(nonneg=True))
+    std_max_frac: float = option(0.01, "float", "conditioning test: largest predicted 1-sigma "
+                                 "as a fraction of the box width (status -2 above)",
+                                 check=real(nonneg=True))
+
+    def validate(self):
+        w, o = self.savgol_window, self.savgol_order
+        if o is not None and w is None:
+            raise EstimationError("`savgol_order` applies only with `savgol_window` (the "
+                                  "Savitzky-Golay pre-smoothing); give both or neither")
+        if w is not None and (3 if o is None else o) >= w:
+            raise EstimationError(f"`savgol_order` ({o}) must be below `savgol_window` "
+                                  f"({w}): a polynomial through the window must be a fit")
+
+    def check_truth(self, truth):
+        if self.start == "truth-centred" and truth is None:
+            raise EstimationError("`start='truth-centred'` (the paper's start) requires "
+                                  "`truth=`")
+
+    @property
+    def smoothing_order(self) -> int:
+        """Degree of the Savitzky-Golay smoothing (3 unless given)."""
+        return 3 if self.savgol_order is None else int(self.savgol_order)
+
+
+def paper_pso(win, *, gm, truth=None, gen, seed,
+              options: PaperPsoInertiaOptions | None = None) -> InertiaEstimate:
     """Engine of ``invert_inertia(method="paper-pso")``; the front end has validated everything.
 
     Observability checks (both before trusting the PSO answer):
@@ -274,34 +347,32 @@ def paper_pso(win, *, gm, truth=None, gen, seed, order=4, diff_step=None, savgol
     closed-form minimiser of the same fitness (status 4), for studies over many draws.
     """
     t_wall = time.perf_counter()
-    spacing = stencil_spacing(win, diff_step)
-    check_reading_span(win, order, spacing, savgol_window)
-    omega, omega_dot, r_b, index, h = prepare(win, order=order, com_offset=com_offset,
-                                              spacing=spacing, savgol_window=savgol_window,
-                                              savgol_order=savgol_order)
+    o = PaperPsoInertiaOptions() if options is None else options
+    spacing = stencil_spacing(win, o.diff_step)
+    check_reading_span(win, o.order, spacing, o.savgol_window)
+    omega, omega_dot, r_b, index, h = prepare(win, order=o.order, com_offset=o.com_offset,
+                                              spacing=spacing, savgol_window=o.savgol_window,
+                                              savgol_order=o.smoothing_order)
     fit = EulerResidual(omega, omega_dot, r_b, gm)
-    box = prior_box(diag_bounds, offdiag_bound)
+    box = prior_box(o.diag_bounds, o.offdiag_bound)
 
     def fitness(X):
         f = fit(X)
         f[~physical(X)] = np.inf  # reject non-physical tensors
         return f
 
-    if search == "exact":  # the swarm's target, in closed form (method notes: same error)
+    if o.search == "exact":  # the swarm's target, in closed form (method notes: same error)
         res = exact_minimiser(fit, time.perf_counter())
     else:
-        if start == "truth-centred":
-            x0 = truth_centred_start(truth, box, n_particles, gen, truth_sigma_rel,
-                                     truth_sigma_abs)
+        if o.start == "truth-centred":
+            x0 = truth_centred_start(truth, box, o.n_particles, gen, o.truth_sigma_rel,
+                                     o.truth_sigma_abs)
         else:
-            x0 = physical_start(box, n_particles, gen)
-        res = pso_minimize(fitness, box, n_particles=n_particles, max_iter=max_iter,
-                           w_start=w_start, w_end=w_end, c1=c1, c2=c2, v_max_frac=v_max_frac,
-                           ftol=ftol, patience=patience, xtol=xtol, r_mode=r_mode, x0=x0,
-                           rng=gen)
-    x, fun, method = res.x, res.fun, ("paper-pso" if search == "pso" else "paper-exact")
+            x0 = physical_start(box, o.n_particles, gen)
+        res = pso_minimize(fitness, box, **o.pso_settings(), x0=x0, rng=gen)
+    x, fun, method = res.x, res.fun, ("paper-pso" if o.search == "pso" else "paper-exact")
     meta = {}
-    if polish:  # explicit, reported: replace the PSO answer by the exact least-squares minimiser
+    if o.polish:  # explicit, reported: the PSO answer replaced by the exact LS minimiser
         x_ls = fit.least_squares()
         ok = bool(physical(x_ls[None])[0] and np.all((x_ls >= box[:, 0]) & (x_ls <= box[:, 1])))
         f_ls = float(fit(x_ls)[0])
@@ -315,22 +386,22 @@ def paper_pso(win, *, gm, truth=None, gen, seed, order=4, diff_step=None, savgol
     # observability
     sig_w = float(np.sqrt(np.mean(np.asarray(win.sigma_omega)[index] ** 2)))
     floor_w = max(sig_w, np.finfo(float).eps * float(np.max(np.abs(omega))))
-    gain = (noise_gain(order, h) if spacing == 1 and savgol_window is None else
-            kernel_noise_gain(derivative_kernel(order, spacing, savgol_window, savgol_order)[1],
-                              h))
+    gain = (noise_gain(o.order, h) if spacing == 1 and o.savgol_window is None else
+            kernel_noise_gain(derivative_kernel(o.order, spacing, o.savgol_window,
+                                                o.smoothing_order)[1], h))
     response = float(np.sqrt(np.mean(np.sum(omega_dot ** 2, axis=1))))
     std = fit.predicted_std(gain * floor_w)
     status = res.status
-    if not response > snr_min * gain * floor_w:
+    if not response > o.snr_min * gain * floor_w:
         status = -1
-    elif np.any(~(std <= std_max_frac * (box[:, 1] - box[:, 0]))):
+    elif np.any(~(std <= o.std_max_frac * (box[:, 1] - box[:, 0]))):
         status = -2
     if status < 0:
         warnings.warn(f"inertia ratios: {INERTIA_STATUS[status]}", ObservabilityWarning,
                       stacklevel=3)
     status = check_bounds(meta, status, "paper-pso inertia ratios", x, box, RATIO_NAMES,
-                          bound_tol)
-    if search == "exact" and not (physical(x[None])[0] and np.all((x >= box[:, 0])
+                          o.bound_tol)
+    if o.search == "exact" and not (physical(x[None])[0] and np.all((x >= box[:, 0])
                                                                  & (x <= box[:, 1]))):
         status = flag(meta, status, STATUS_AT_BOUND, "paper-pso inertia ratios (search="
                       "'exact'): the minimiser lies outside the physical search box, where the "
@@ -342,23 +413,20 @@ def paper_pso(win, *, gm, truth=None, gen, seed, order=4, diff_step=None, savgol
     meta.update({
         "window_s": [float(win.t[0]), float(win.t[-1])],
         "n_samples_window": int(win.t.size), "n_samples_used": int(omega.shape[0]),
-        "time_step_s": h, "stencil_order": order, "stencil_points": order + 1,
+        "time_step_s": h, "stencil_order": o.order, "stencil_points": o.order + 1,
         "reading": {"diff_step_s": spacing * h, "spacing": spacing,
-                    "savgol_window": savgol_window,
-                    "savgol_order": None if savgol_window is None else savgol_order,
-                    "noise_gain_per_s": gain, "search": search},
-        "gm": gm, "start": start, "search_box": box.tolist(), "bound_tol": bound_tol,
+                    "savgol_window": o.savgol_window,
+                    "savgol_order": None if o.savgol_window is None else o.smoothing_order,
+                    "noise_gain_per_s": gain, "search": o.search},
+        "gm": gm, "start": o.start, "search_box": box.tolist(), "bound_tol": o.bound_tol,
         "pso_status": res.status, "torque_degree": 2,
         "pso_wall_time_s": res.wall_time, "residual_floor": fit.residual_floor,
         "least_squares_x": fit.least_squares().tolist(),
         "condition_number": fit.column_scaled_condition(),
         "response_rms_rad_s2": response, "response_floor_rad_s2": gain * floor_w,
         "predicted_std": std.tolist(),
-        "com_offset_used": None if com_offset is None else list(map(float, com_offset)),
-        "pso_settings": {"n_particles": n_particles, "max_iter": max_iter, "w_start": w_start,
-                         "w_end": w_end, "c1": c1, "c2": c2, "v_max_frac": v_max_frac,
-                         "ftol": ftol, "patience": patience, "xtol": xtol,
-                         "r_mode": r_mode},
+        "com_offset_used": None if o.com_offset is None else list(map(float, o.com_offset)),
+        "pso_settings": o.pso_settings(),
     })
     return InertiaEstimate(
         x=x, names=RATIO_NAMES, truth=truth, errors=errors, fitness=fun, nit=res.nit,

@@ -35,9 +35,11 @@ from ...errors import EstimationError
 from ..common import moments3 as M3
 from ..common.adequacy import check_model, fit_statistics
 from ..common.estimate import InertiaEstimate
+from ..common.options import integer, option, options_class, real
 from ..common.stencil import check_uniform
 from ..common.trust import TRUST_STATUS, check_bias, fit_torque_degree
 from ..common.wls import (
+    WlsOptions,
     geometry,
     gyro_jacobian,
     inertia_matrix,
@@ -47,7 +49,6 @@ from ..common.wls import (
     sigma_floors,
     skew,
     that_vector,
-    validate_common,
     warn_status,
     weighted_solve,
 )
@@ -199,48 +200,51 @@ def _score(sol):
     return float(np.sum(np.diag(sol["cov"])[:5]))  # absolute ratio variances (relative to Ixx)
 
 
-def integral(win, *, gm, truth=None, gen=None, seed=None, window_intervals="auto",
-             com_offset="fit", moments3=False, moments3_truth=None, snr_min=10.0,
-             std_max=0.01, bias_max_frac=0.3) -> InertiaEstimate:
-    """Engine of ``invert_inertia(method="integral")`` (module docstring).
+@options_class
+class IntegralOptions(WlsOptions):
+    """Options of ``invert_inertia(method="integral")``: the integrated Euler equation
+    (Simpson sub-windows, module docstring); ``moments3`` False by default as "linear"."""
 
-    Options
-    -------
-    window_intervals : int (even) or "auto"
-        Sample intervals per sub-window ``L``.
-    com_offset, moments3, moments3_truth, snr_min, std_max
-        As :func:`flybyinv.invert.inertia.linear.linear` (``moments3=False`` by default).
-    bias_max_frac : float
-        Status -6 with an EstimateWarning when the quadrature bias predicted by Richardson
-        extrapolation (the fit repeated on every other sample; Simpson's error scales as h^4:
-        ``b = (x_2h - x_h) / 15``) exceeds this fraction of sigma in any ratio (0.3). At sparse
-        cadence near perigee (600 s) the bias reaches 5-11 sigma.
-    """
-    kw = {"gm": gm, "truth": truth, "seed": seed, "window_intervals": window_intervals,
-          "com_offset": com_offset, "moments3_truth": moments3_truth, "snr_min": snr_min,
-          "std_max": std_max}
-    est = fit_torque_degree(_integral_fixed, moments3, win=win, **kw)
+    method = "integral"
+    window_intervals: int | str = option("auto", "even int or 'auto'", "sample intervals per "
+                                         "Simpson sub-window ``L``",
+                                         check=integer(2, even=True, auto=True))
+    bias_max_frac: float = option(0.3, "float", "status -6 when the quadrature bias predicted "
+                                  "by Richardson extrapolation (the fit on every other sample, "
+                                  "``b = (x_2h - x_h) / 15``) exceeds this fraction of sigma",
+                                  check=real(positive=True))
+
+
+def integral(win, *, gm, truth=None, gen=None, seed=None,
+             options: IntegralOptions | None = None) -> InertiaEstimate:
+    """Engine of ``invert_inertia(method="integral")`` (module docstring;
+    :class:`IntegralOptions`). At sparse cadence near perigee (600 s) the quadrature bias
+    reaches 5-11 sigma; ``bias_max_frac`` flags it."""
+    o = IntegralOptions() if options is None else options
+    kw = {"gm": gm, "truth": truth, "seed": seed}
+    est = fit_torque_degree(_integral_fixed, o.moments3, win=win, options=o, **kw)
     if est.meta.get("noise_free") or win.t.size < 41:
         return est
     half = win.take(slice(None, None, 2), window=win.window)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            coarse = _integral_fixed(win=half, moments3=est.torque_degree == 3, **{
-                **kw, "window_intervals": "auto"})
+            coarse = _integral_fixed(win=half, moments3=est.torque_degree == 3,
+                                     options=o.replace(window_intervals="auto"), **kw)
     except EstimationError:
         return est
     bias = (np.asarray(coarse.x) - np.asarray(est.x)) / 15.0
     meta = dict(est.meta)
     meta["quadrature_bias_estimated"] = bias.tolist()
     status = check_bias(meta, est.status, "integral: quadrature (Simpson) truncation", bias,
-                        np.sqrt(np.diag(est.covariance)), RATIO_NAMES, bias_max_frac)
+                        np.sqrt(np.diag(est.covariance)), RATIO_NAMES, o.bias_max_frac)
     return replace(est, status=status, message=STATUS[status], meta=meta)
 
 
-def _integral_fixed(*, win, gm, truth, seed, window_intervals, com_offset, moments3,
-                    moments3_truth, snr_min, std_max):
-    """The integral fit at a fixed torque degree."""
+def _integral_fixed(*, win, gm, truth, seed, options: IntegralOptions, moments3: bool):
+    """The integral fit at the torque degree ``moments3`` (True: 3)."""
+    o = options
+    window_intervals, com_offset = o.window_intervals, o.com_offset
     t_wall = time.perf_counter()
     c, c_source, com_est = resolve_com(win, com_offset, gm)
     d = _Data(win, c, gm, moments3)
@@ -272,7 +276,7 @@ def _integral_fixed(*, win, gm, truth, seed, window_intervals, com_offset, momen
     dw = d.w[a + L] - d.w[a]
     response = float(np.sqrt(np.mean(np.sum(dw ** 2, axis=1))))
     floor = float(math.sqrt(2.0) * np.sqrt(np.mean(np.sum(d.s_w ** 2, axis=1))))
-    status = observability_status(sig, response / max(floor, 1e-300), snr_min, std_max,
+    status = observability_status(sig, response / max(floor, 1e-300), o.snr_min, o.std_max,
                                   sol["singular"])
     warn_status(status, STATUS)
     fs = fit_statistics(sol["white"], 5 + n_m, stride=2, noise_free=d.noise_free)
@@ -289,7 +293,7 @@ def _integral_fixed(*, win, gm, truth, seed, window_intervals, com_offset, momen
     if com_est is not None:
         meta["com_fit"] = {"c": com_est["c"], "sigma_c": com_est["sigma_c"]}
     if moments3:
-        meta["moments3"] = M3.summarise(x[5:], cov[5:, 5:], moments3_truth)
+        meta["moments3"] = M3.summarise(x[5:], cov[5:, 5:], o.moments3_truth)
         meta["moments3"]["covariance_coordinates"] = cov[5:, 5:].tolist()
     status = check_model(meta, status, fs, "integral")
     return InertiaEstimate(
@@ -298,16 +302,3 @@ def _integral_fixed(*, win, gm, truth, seed, window_intervals, com_offset, momen
         method="integral", seed=seed, status=status, message=STATUS[status],
         history_x=ratios[None], history_f=np.array([sol["chi2"]]), covariance=cov[:5, :5],
         covariance_reason="", meta=meta)
-
-
-def validate_options(options, truth):
-    """Options of ``invert_inertia(method="integral")``."""
-    validate_common(options, truth)
-    b = options.get("bias_max_frac", 0.3)
-    if not (isinstance(b, (int, float, np.floating)) and math.isfinite(b) and b > 0):
-        raise EstimationError(f"`bias_max_frac` must be a finite number > 0, got {b!r}")
-    L = options.get("window_intervals", "auto")
-    if L != "auto" and (isinstance(L, bool) or not isinstance(L, (int, np.integer)) or L < 2
-                        or L % 2):
-        raise EstimationError(f"`window_intervals` must be 'auto' or an even integer >= 2 "
-                              f"(Simpson), got {L!r}")

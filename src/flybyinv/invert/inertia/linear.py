@@ -66,21 +66,22 @@ import warnings
 import numpy as np
 
 from ...body.mass_model import RATIO_NAMES
-from ...errors import EstimateWarning, EstimationError
+from ...errors import EstimateWarning
 from ..common import moments3 as M3
 from ..common.adequacy import check_model, fit_statistics
 from ..common.estimate import InertiaEstimate
-from ..common.stencil import auto_spacing, check_uniform
+from ..common.options import boolean, integer, member, option, options_class, real
+from ..common.stencil import ORDERS, auto_spacing, check_uniform
 from ..common.trust import (
     TRUST_STATUS,
     fit_torque_degree,
 )
 from ..common.wls import (
+    WlsOptions,
     geometry,
     observability_status,
     relative_errors,
     sigma_floors,
-    validate_common,
     warn_status,
 )
 from ..orbit import resolve_com
@@ -102,68 +103,76 @@ STATUS.update(TRUST_STATUS)
 
 # --------------------------------------------------------------------------- engine
 
-def linear(win, *, gm, truth=None, gen=None, seed=None, order=4, spacing="auto",
-           com_offset="fit", moments3=False, moments3_truth=None, trunc_tol=1e-9,
-           snr_min=10.0, std_max=0.01, reweight=2, eiv_correction=True,
-           systematics=True, octupole_bound=None) -> InertiaEstimate:
-    """Engine of ``invert_inertia(method="linear")`` (closed form; module docstring).
+def _spacing(name, v):
+    integer(1, auto=True)(name, v)
+
+
+@options_class
+class LinearOptions(WlsOptions):
+    """Options of ``invert_inertia(method="linear")``: the closed-form weighted least squares of
+    the Euler equation (module docstring). ``moments3`` defaults to False here: the stencil
+    truncation aliases into the octupole columns (spurious "significant" moments of ~5e3 m on
+    a body with none), so the significance rule cannot choose for this estimator; the
+    model-adequacy test (status -5) flags a missing octupole instead."""
+
+    method = "linear"
+    order: int = option(4, "int", "stencil order (4: the paper's five-point stencil)",
+                        check=member(ORDERS))
+    spacing: int | str = option("auto", "int or 'auto'", "stencil step in samples; 'auto': the "
+                                "data-driven ladder (module docstring)", check=_spacing)
+    trunc_tol: float = option(1e-9, "float", "truncation bound ``|K| (k h / tau)^order`` of the "
+                              "starting spacing (weights' tensor only)",
+                              check=real(positive=True))
+    reweight: int = option(2, "int", "reweighting passes (the weights depend on the tensor)",
+                           check=integer(0))
+    eiv_correction: bool = option(True, "bool", "subtract the predicted leading-order "
+                                  "errors-in-variables bias (off on noise-free data)",
+                                  check=boolean())
+    systematics: bool = option(True, "bool", "add the predicted truncation and "
+                               "errors-in-variables biases to the covariance", check=boolean())
+    octupole_bound: float | None = option(None, "float or None", "a-priori bound on |T3| / Ixx "
+                                          "(m; 0.3 x the body's largest radius is generous): at "
+                                          "degree 2 the worst-case octupole bias is bounded and "
+                                          "flagged (status -6)",
+                                          check=real(nonneg=True, none=True))
+
+    def for_body(self, body_or_bounds, *, moments3_truth=None, digits: int | None = None):
+        """These options with the octupole bound of a known body (its shape model or its
+        bounding box (3, 2) m; :func:`~.linear_errors.octupole_bound_for`) when no bound is set
+        and the degree-3 moments are not fitted: the one rule the CLI and the campaigns use to
+        bound the bias of the octupole a degree-2 fit leaves out (issue 7)."""
+        if self.octupole_bound is not None or self.moments3 is True:
+            return self
+        if hasattr(body_or_bounds, "points"):
+            bound = E.octupole_bound_for(body_or_bounds, moments3=moments3_truth)
+        else:
+            bound = E.octupole_bound_for(bounds=body_or_bounds, moments3=moments3_truth)
+        return self.replace(octupole_bound=bound if digits is None else round(bound, digits))
+
+
+def linear(win, *, gm, truth=None, gen=None, seed=None,
+           options: LinearOptions | None = None) -> InertiaEstimate:
+    """Engine of ``invert_inertia(method="linear")`` (closed form; module docstring;
+    :class:`LinearOptions`).
 
     With ``moments3="auto"`` the fit runs with the degree-3 moments and, when they are not
     significant, again without them (:func:`_linear_fixed`). With ``moments3="auto"`` and an
     ``octupole_bound`` the degree follows the a-priori bound instead (issue 7 item 3, the rule
     of the Cramér–Rao bound): degree 2 unless an octupole within the bound could bias it by more
     than ``BIAS_MAX_FRAC`` sigma (or the degree-3 shift test rejects it), else degree 3."""
-    kw = {"win": win, "gm": gm, "truth": truth, "seed": seed, "order": order,
-          "spacing": spacing, "com_offset": com_offset, "moments3_truth": moments3_truth,
-          "trunc_tol": trunc_tol, "snr_min": snr_min, "std_max": std_max, "reweight": reweight,
-          "eiv_correction": eiv_correction, "systematics": systematics}
-    if moments3 == "auto" and octupole_bound is not None:
-        return E.degree_by_bound(_linear_fixed, kw, float(octupole_bound))
-    return fit_torque_degree(_linear_fixed, moments3, octupole_bound=octupole_bound, **kw)
+    o = LinearOptions() if options is None else options
+    kw = {"win": win, "gm": gm, "truth": truth, "seed": seed, "options": o}
+    if o.moments3 == "auto" and o.octupole_bound is not None:
+        return E.degree_by_bound(_linear_fixed, kw, float(o.octupole_bound))
+    return fit_torque_degree(_linear_fixed, o.moments3, **kw)
 
 
-def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", com_offset="fit",
-                  moments3=False, moments3_truth=None, trunc_tol=1e-9, snr_min=10.0,
-                  std_max=0.01, reweight=2, eiv_correction=True, systematics=True,
-                  octupole_bound=None):
-    """The closed-form fit at a fixed torque degree (options as :func:`linear`).
-
-    Options
-    -------
-    order : int
-        Stencil order (4: the paper's five-point stencil).
-    spacing : int or "auto"
-        Stencil step in samples (see the module docstring for the automatic choice).
-    com_offset : "fit", None, (3,) or ComOffsetEstimate
-        Centre-of-mass offset used in ``r_B = R^T r_o + c``: "fit" (default) runs the joint
-        orbit + offset fit (:mod:`flybyinv.invert.offset.joint`) on the same window; None uses the
-        reference point (the paper; biases the ratios at ~1e-6 near perigee).
-    moments3 : bool or "auto"
-        Also estimate the seven observable degree-3 moments (``meta['moments3']``); "auto":
-        when significant. Default False: the stencil truncation aliases into the octupole
-        columns (spurious "significant" moments of ~5e3 m on a body with none), so the
-        significance rule cannot choose for this estimator; the model-adequacy test (status
-        -5) flags a missing octupole instead.
-    moments3_truth : (10,), optional
-        True ``T3 / Ixx`` (m) for the errors of the moments (their observable part).
-    trunc_tol, snr_min, std_max : float
-        Truncation bound ``|K| (k h / tau)^order`` of the starting spacing (only used for the
-        weights' tensor; ``tau = min(|r|/|v|, 1/|omega|)``); response test (status -1 below
-        ``snr_min`` times the derivative noise); conditioning test (status -2 when a ratio's
-        1-sigma exceeds ``std_max``).
-    reweight : int
-        Reweighting passes (weights depend on the tensor through the gyroscopic and torque
-        terms).
-    eiv_correction : bool
-        Subtract the predicted leading-order errors-in-variables bias (default; off on
-        noise-free data).
-    systematics : bool
-        Add the predicted biases to the covariance (default; module docstring).
-    octupole_bound : float, optional
-        A-priori bound on ``|T_3| / Ixx`` (m; 0.3 x the body's largest radius is generous): at
-        degree 2 the worst-case octupole bias is bounded and flagged (status -6); without it the
-        estimate warns when an octupole under 10 m would bias it (:mod:`.linear_errors`).
+def _linear_fixed(*, win, gm, truth=None, seed=None, options: LinearOptions, moments3: bool):
+    """The closed-form fit at the torque degree ``moments3`` (True: 3) (:class:`LinearOptions`).
     """
+    o = options
+    order, spacing, com_offset, systematics = o.order, o.spacing, o.com_offset, o.systematics
+    reweight, eiv_correction, octupole_bound = o.reweight, o.eiv_correction, o.octupole_bound
     t_wall = time.perf_counter()
     h = check_uniform(win.t)
     s_r, _s_v, s_a, s_w, noise_free = sigma_floors(win)
@@ -174,7 +183,7 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", co
         # the octupole checks below need the degree-3 torque-column gradients: computed once,
         # the degree-2 ones are their first five columns (bit for bit; issue 23)
         ctx.fixed.torque_columns(3)
-    k0, tau = auto_spacing(win, h, order, noise_free, trunc_tol, gm)
+    k0, tau = auto_spacing(win, h, order, noise_free, o.trunc_tol, gm)
     if spacing != "auto":
         k0 = int(spacing)
     # tensor for the weights: unit-weighted solve, then reweighted passes at k0
@@ -235,7 +244,7 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", co
     # response test (as paper_pso): RMS |omega_dot| against the derivative noise floor
     response = float(np.sqrt(np.mean(np.sum(wd ** 2, axis=1))))
     floor = float(np.sqrt(np.mean(np.sum(S_st, axis=1))))
-    status = observability_status(sig, response / max(floor, 1e-300), snr_min, std_max,
+    status = observability_status(sig, response / max(floor, 1e-300), o.snr_min, o.std_max,
                                   singular)
     sig_noise = np.sqrt(np.clip(np.diag(cov_noise)[:5], 0, None))
     if status > 0 and not noise_free and np.any(np.abs(eiv[:5]) > 3.0 * sig_noise):
@@ -266,7 +275,7 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", co
     if com_est is not None:
         meta["com_fit"] = {"c": com_est["c"], "sigma_c": com_est["sigma_c"]}
     if moments3:
-        meta["moments3"] = M3.summarise(x[5:], cov[5:, 5:], moments3_truth)
+        meta["moments3"] = M3.summarise(x[5:], cov[5:, 5:], o.moments3_truth)
         meta["moments3"]["covariance_coordinates"] = cov[5:, 5:].tolist()
     meta["second_order_share"] = sol["second_order_share"]
     if sol["second_order_share"] > E.SECOND_ORDER_SHARE_MAX:
@@ -291,25 +300,3 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, order=4, spacing="auto", co
         fitness=chi2, nit=1 + reweight, nfev=ctx.nsolve, wall_time=time.perf_counter() - t_wall,
         method="linear", seed=seed, status=status, message=STATUS[status], history_x=ratios[None],
         history_f=np.array([chi2]), covariance=cov[:5, :5], covariance_reason="", meta=meta)
-
-
-def validate_options(options, truth):
-    """Options of ``invert_inertia(method="linear")``."""
-    validate_common(options, truth)
-    sp = options.get("spacing", "auto")
-    if sp != "auto" and (isinstance(sp, bool) or not isinstance(sp, (int, np.integer)) or sp < 1):
-        raise EstimationError(f"`spacing` must be 'auto' or an integer >= 1 (samples), got {sp!r}")
-    tt = options.get("trunc_tol", 1e-9)
-    if not (isinstance(tt, (int, float)) and tt > 0):
-        raise EstimationError(f"`trunc_tol` must be > 0, got {tt!r}")
-    ob = options.get("octupole_bound")
-    if ob is not None and (isinstance(ob, bool) or not isinstance(ob, (int, float, np.floating))
-                           or not math.isfinite(ob) or ob < 0):
-        raise EstimationError(f"`octupole_bound` must be a finite number >= 0 (m, the bound on "
-                              f"|T3|/Ixx), got {ob!r}")
-    for name in ("systematics", "eiv_correction"):
-        if not isinstance(options.get(name, True), (bool, np.bool_)):
-            raise EstimationError(f"`{name}` must be True or False, got {options[name]!r}")
-    rw = options.get("reweight", 2)
-    if isinstance(rw, bool) or not isinstance(rw, (int, np.integer)) or rw < 0:
-        raise EstimationError(f"`reweight` must be an integer >= 0, got {rw!r}")

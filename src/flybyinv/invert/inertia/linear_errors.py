@@ -288,7 +288,7 @@ def degree_by_bound(fit, kw, bound):
     else the degree-3 fit."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        e2 = fit(moments3=False, octupole_bound=bound, **kw)
+        e2 = fit(moments3=False, **kw)  # kw["options"] holds the bound
     check = e2.meta.get("octupole_check")
     frac = max(check["bias_bound_over_sigma"]) if check else 0.0
     if check is None or (frac <= BIAS_MAX_FRAC and check["shift_pvalue"] >= DEGREE3_P):

@@ -28,15 +28,22 @@ below 1e-3 m over the passage: the Keplerian floor).
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 from scipy.optimize import least_squares
 
-from ...errors import EstimationError
 from ..common.adequacy import check_model, fit_statistics
 from ..common.estimate import ComOffsetEstimate
+from ..common.options import (
+    EstimatorOptions,
+    boolean,
+    check_force_model,
+    integer,
+    option,
+    options_class,
+    real,
+)
 from ..common.trust import TRUST_STATUS
 from ..common.wls import warn_status
 from ..orbit import joint_fit
@@ -53,21 +60,30 @@ PARAMETER_NAMES = ("r_x(t0)", "r_y(t0)", "r_z(t0)", "v_x(t0)", "v_y(t0)", "v_z(t
                    "rho_x", "rho_y", "rho_z")
 
 
-def joint(win, *, gm, bounds, inertia=None, truth=None, gen=None, seed=None, velocities=None,
-          std_max_frac=0.05, max_nfev=30, model_factory=None) -> ComOffsetEstimate:
-    """Engine of ``invert_com_offset(method="joint")`` (module docstring).
+@options_class
+class JointOptions(EstimatorOptions):
+    """Options of ``invert_com_offset(method="joint")``: the joint least-squares fit of the
+    centre-of-mass orbit and the offset (module docstring)."""
 
-    Options
-    -------
-    velocities : bool or None
-        Fit the reference-point velocities too (None, the default: when the data record them;
-        positions only otherwise).
-    std_max_frac : float
-        Status -2 when an offset component's formal 1-sigma exceeds this fraction of the
-        bounding-box width.
-    max_nfev : int
-        Least-squares evaluations.
-    """
+    method = "joint"
+    velocities: bool | None = option(None, "bool or None", "fit the reference-point velocities "
+                                     "too; None: when the data record them",
+                                     check=boolean(none=True))
+    std_max_frac: float = option(0.05, "float", "status -2 when an offset component's formal "
+                                 "1-sigma exceeds this fraction of the bounding-box width",
+                                 check=real(positive=True))
+    max_nfev: int = option(30, "int", "least-squares evaluations", check=integer(1))
+    perturbations: object = option("data", "'data', None or Perturbations", "force model of "
+                                   "the orbit; 'data': the observations' own; None: Kepler",
+                                   check=check_force_model)
+
+
+def joint(win, *, gm, bounds, inertia=None, truth=None, gen=None, seed=None,
+          options: JointOptions | None = None, model_factory=None) -> ComOffsetEstimate:
+    """The joint fit on a Kepler orbit, or on the orbit of ``model_factory``
+    (:mod:`.joint_perturbed`, the registered engine, passes it for ``options.perturbations``)."""
+    o = JointOptions() if options is None else options
+    velocities, std_max_frac, max_nfev = o.velocities, o.std_max_frac, o.max_nfev
     t_wall = time.perf_counter()
     if velocities is None:  # the velocity model R (omega x c) needs the angular velocity
         velocities = {"velocity", "angular_velocity"} <= set(win.observables)
@@ -118,16 +134,3 @@ def paper_objective_lsq(win, *, gm, bounds=None, rho0=None):
                         jac=lambda rho: fit.jacobian(rho), xtol=1e-14, ftol=1e-14, gtol=1e-14,
                         max_nfev=50, **kw)
     return res.x, float(np.sum(fit.residuals(res.x) ** 2))
-
-
-def validate_options(options, truth):
-    """Options of ``invert_com_offset(method="joint")``."""
-    v = options.get("std_max_frac", 0.05)
-    if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-        raise EstimationError(f"`std_max_frac` must be a finite number > 0, got {v!r}")
-    if options.get("velocities") is not None and not isinstance(options["velocities"],
-                                                                 (bool, np.bool_)):
-        raise EstimationError("`velocities` must be True, False or None (when observed)")
-    m = options.get("max_nfev", 30)
-    if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or m < 1:
-        raise EstimationError(f"`max_nfev` must be an integer >= 1, got {m!r}")

@@ -13,32 +13,24 @@ from __future__ import annotations
 
 import functools
 
-from ..orbit_perturbed import PerturbedJointModel, perturbations_from
+from ..common.options import force_model
+from ..orbit_perturbed import PerturbedJointModel
 from . import joint as _joint
+from .joint import JointOptions
 
 
-def joint(win, *, gm, bounds, inertia=None, truth=None, gen=None, seed=None, velocities=None,
-          std_max_frac=0.05, max_nfev=30, perturbations=None):
+def joint(win, *, gm, bounds, inertia=None, truth=None, gen=None, seed=None,
+          options: JointOptions | None = None):
     """Engine of ``invert_com_offset(method="joint")``: :func:`.joint.joint` on the orbit of
-    ``perturbations`` (module docstring); Kepler when it has no terms."""
-    pert = perturbations_from(perturbations)
-    if pert is None:
-        est = _joint.joint(win, gm=gm, bounds=bounds, inertia=inertia, truth=truth, gen=gen,
-                           seed=seed, velocities=velocities, std_max_frac=std_max_frac,
-                           max_nfev=max_nfev)
-        return est
+    ``options.perturbations`` (module docstring; :class:`~.joint.JointOptions`); Kepler when it
+    has no terms."""
+    o = JointOptions() if options is None else options
+    pert = force_model(o.perturbations)
+    factory = (None if pert is None else
+               functools.partial(PerturbedJointModel, perturbations=pert))
     est = _joint.joint(win, gm=gm, bounds=bounds, inertia=inertia, truth=truth, gen=gen,
-                       seed=seed, velocities=velocities, std_max_frac=std_max_frac,
-                       max_nfev=max_nfev,
-                       model_factory=functools.partial(PerturbedJointModel, perturbations=pert))
-    est.meta.update(dynamics="perturbed: " + "+".join(pert.names),
-                    perturbations=pert.to_meta())
+                       seed=seed, options=o, model_factory=factory)
+    if pert is not None:
+        est.meta.update(dynamics="perturbed: " + "+".join(pert.names),
+                        perturbations=pert.to_meta())
     return est
-
-
-def validate_options(options, truth):
-    """Options of ``method="joint"``: those of :func:`.joint.validate_options` and
-    ``perturbations``."""
-    rest = {k: v for k, v in options.items() if k not in ("perturbations", "model_factory")}
-    _joint.validate_options(rest, truth)
-    perturbations_from(options.get("perturbations"))

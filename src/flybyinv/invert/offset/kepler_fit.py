@@ -40,9 +40,10 @@ import numpy as np
 from ...core.invert.kepler_fit import kepler_fit_cost, kepler_fit_residuals, universal_anomalies
 from ...core.kepler import kepler_propagate
 from ...core.rotation import quats_to_matrices
-from ...errors import ObservabilityWarning
+from ...errors import EstimationError, ObservabilityWarning
 from ..common.estimate import COM_STATUS, ComOffsetEstimate
-from ..common.pso import pso_minimize
+from ..common.options import choice, option, options_class, real
+from ..common.pso import PsoOptions, pso_minimize
 from ..common.trust import BOUND_TOL, check_bounds
 
 
@@ -186,10 +187,36 @@ def _check_points(bounds, gen) -> np.ndarray:
     return np.vstack([corners, 0.5 * (b[:, 0] + b[:, 1])[None], inner])
 
 
-def paper_pso(win, *, gm, bounds, inertia=None, truth=None, gen, seed, std_max_frac=0.01,
-              n_particles=50, max_iter=2000, w_start=0.8, w_end=0.4, c1=1.5, c2=1.5,
-              v_max_frac=0.2, ftol=1e-12, patience=100, xtol=1e-12, x0=None,
-              r_mode="particle", bound_tol=BOUND_TOL, objective="auto") -> ComOffsetEstimate:
+def _x0_shape(name, v):
+    if v is not None and np.ndim(v) != 2:
+        raise EstimationError(f"`{name}` must have shape (n_particles, 3), got {np.shape(v)}")
+
+
+@options_class
+class PaperPsoComOptions(PsoOptions):
+    """Options of ``invert_com_offset(method="paper-pso")``: Eq. 16 minimised by the paper's
+    PSO over the body's bounding box (Sec. 2.4.2)."""
+
+    method = "paper-pso"
+    std_max_frac: float = option(0.01, "float", "conditioning test: largest predicted 1-sigma "
+                                 "as a fraction of the box width (status -2 above)",
+                                 check=real(nonneg=True))
+    x0: np.ndarray | None = option(None, "(n_particles, 3) or None", "initial swarm (m, B); "
+                                   "None: uniform in the box", check=_x0_shape)
+    bound_tol: float = option(BOUND_TOL, "float", "a solution within this fraction of the box "
+                              "width of a face is status -4", check=real(nonneg=True))
+    objective: str = option("auto", "str", "'auto': the PSO minimises a cubic surrogate of Eq. "
+                            "16 checked against the exact objective; 'exact': always the exact "
+                            "one", check=choice("auto", "exact"))
+
+    def validate(self):
+        if self.x0 is not None and np.shape(self.x0) != (self.n_particles, 3):
+            raise EstimationError(f"`x0` must have shape (n_particles, 3), got "
+                                  f"{np.shape(self.x0)}")
+
+
+def paper_pso(win, *, gm, bounds, inertia=None, truth=None, gen, seed,
+              options: PaperPsoComOptions | None = None) -> ComOffsetEstimate:
     """Engine of ``invert_com_offset(method="paper-pso")``; inputs validated by the front end.
 
     ``x0`` defaults to uniform in the bounding box (the paper initialises within the body's
@@ -205,14 +232,13 @@ def paper_pso(win, *, gm, bounds, inertia=None, truth=None, gen, seed, std_max_f
     exact one (the paper's cost: one Kepler solve per sample per particle).
     """
     t_wall = time.perf_counter()
+    o = PaperPsoComOptions() if options is None else options
     fit = KeplerFit(win.t, win.r_o, win.v_o, win.q, win.omega, gm)
-    settings = {"n_particles": n_particles, "max_iter": max_iter, "w_start": w_start,
-                "w_end": w_end, "c1": c1, "c2": c2, "v_max_frac": v_max_frac, "ftol": ftol,
-                "patience": patience, "xtol": xtol, "r_mode": r_mode, "x0": x0}
+    settings = {**o.pso_settings(), "x0": o.x0}
     sig_r = float(np.sqrt(np.mean(np.asarray(win.sigma_r) ** 2)))
     check_gen = np.random.default_rng(0)  # fixed check points: the swarm's stream is untouched
     used, worst = "exact", None
-    if objective == "auto":
+    if o.objective == "auto":
         quad = PolynomialKeplerFit(fit, bounds)
         ok, worst = surrogate_agrees(fit, quad, _check_points(bounds, check_gen), sig_r)
         if ok:
@@ -237,14 +263,14 @@ def paper_pso(win, *, gm, bounds, inertia=None, truth=None, gen, seed, std_max_f
             std = np.full(3, np.inf)
     width = bounds[:, 1] - bounds[:, 0]
     status = res.status
-    if np.any(~(std <= std_max_frac * width)):
+    if np.any(~(std <= o.std_max_frac * width)):
         status = -2
         warnings.warn(f"centre-of-mass offset: {COM_STATUS[status]}", ObservabilityWarning,
                       stacklevel=3)
     errors = None if truth is None else res.x - truth
-    meta = {"bound_tol": bound_tol, "objective": used, "surrogate_check_worst": worst}
+    meta = {"bound_tol": o.bound_tol, "objective": used, "surrogate_check_worst": worst}
     status = check_bounds(meta, status, "paper-pso centre-of-mass offset", res.x, bounds,
-                          ("rho_x", "rho_y", "rho_z"), bound_tol)
+                          ("rho_x", "rho_y", "rho_z"), o.bound_tol)
     meta.update({
         "window_s": [float(win.t[0]), float(win.t[-1])], "n_samples_used": int(win.t.size),
         "gm": gm, "bounds_m": bounds.tolist(), "pso_status": res.status,
@@ -253,10 +279,7 @@ def paper_pso(win, *, gm, bounds, inertia=None, truth=None, gen, seed, std_max_f
         "position_noise_floor_m": floor_r,
         "inertia_ratios_fixed": None if inertia is None else np.asarray(inertia).tolist(),
         "initial_state": "first observation (paper Eq. 13-14)",
-        "pso_settings": {"n_particles": n_particles, "max_iter": max_iter, "w_start": w_start,
-                         "w_end": w_end, "c1": c1, "c2": c2, "v_max_frac": v_max_frac,
-                         "ftol": ftol, "patience": patience, "xtol": xtol,
-                         "r_mode": r_mode},
+        "pso_settings": o.pso_settings(),
     })
     return ComOffsetEstimate(
         x=res.x, truth=truth, errors=errors, fitness=res.fun, nit=res.nit, nfev=res.nfev,
