@@ -30,7 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "invert" 
 from test_batch_measured import make_plan, noisy  # the test's own set-up
 
 from flybyinv.body.mass_model import RATIO_NAMES
-from flybyinv.invert.inertia.batch_measured import batch_measured
+from flybyinv.invert.inertia.batch_measured import BatchMeasuredOptions, batch_measured
 
 ALPHA = 1e-3
 
@@ -44,7 +44,8 @@ def main():
     warnings.simplefilter("ignore")
     alone = {}
     for kind in ("photometry", "landmark_imaging"):
-        e = batch_measured([clean[kind]], orbit=orbit, start=start, truth=truth, max_nfev=20)
+        e = batch_measured([clean[kind]], orbit=orbit, start=start, truth=truth,
+                           options=BatchMeasuredOptions(max_nfev=20))
         alone[kind] = {"status": e.status, "sigma": np.sqrt(np.diag(e.covariance)).tolist(),
                        "n": len(clean[kind])}
     rows = []

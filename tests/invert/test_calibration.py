@@ -140,7 +140,7 @@ def measured_draws():
     joint orbit + offset fit from an a-priori orbit 1 km off."""
     import measured_truth as T
 
-    from flybyinv.invert.offset.joint_measured import joint_measured
+    from flybyinv.invert.offset.joint_measured import JointMeasuredOptions, joint_measured
 
     truth = T.trajectory(2 * 86400.0, 60.0)
     errors, covs = [], []
@@ -150,7 +150,7 @@ def measured_draws():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             est = joint_measured(data, attitude=truth, bounds=BOX, x0=x0, truth=T.C,
-                                 perturbations=None)
+                                 options=JointMeasuredOptions(perturbations=None))
         errors.append(np.asarray(est.errors))
         covs.append(np.asarray(est.covariance))
     return errors, covs

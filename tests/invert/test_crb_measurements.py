@@ -9,7 +9,7 @@ import numpy as np
 
 from flybyinv.body import Ellipsoid, build_body
 from flybyinv.invert.crb import cramer_rao_bound
-from flybyinv.invert.offset.joint_measured import joint_measured
+from flybyinv.invert.offset.joint_measured import JointMeasuredOptions, joint_measured
 from flybyinv.observe import NoiseModel, observe
 
 
@@ -33,8 +33,8 @@ def test_bound_from_measurements_equals_the_fit_sigma():
         crb = cramer_rao_bound((body, truth), observations=att, measurements=data,
                                moments3=False, max_step=60.0)
         x0, _ = T.apriori(data)
-        est = joint_measured(data, attitude=truth, bounds=np.array([[-250.0, 250.0]] * 3),
-                             x0=x0, perturbations=None)
+        est = joint_measured(data, attitude=truth, bounds=np.array([[-250.0, 250.0]] * 3), x0=x0,
+                             options=JointMeasuredOptions(perturbations=None))
     fit_sigma = np.sqrt(np.diag(est.covariance))
     assert crb.meta["measurements"] == {d.kind: len(d) for d in data}
     tr_only = np.array(crb.meta["com_sigma_translation_data_only"])

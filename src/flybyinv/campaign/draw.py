@@ -129,13 +129,15 @@ def _measured_estimate(e, values, obs, traj, truth):
 
     _, family, method, options = e
     spec = MEASURED_METHODS[method]
-    options = dict(options)
+    draw = {k: options[k] for k in spec.draw_options if k in options}
+    opts = spec.options.from_mapping({k: v for k, v in options.items() if k not in draw},
+                                     source=f"estimator {method!r}")
     data = [v for v in values if v.kind in spec.kinds]
     if not data:
         raise ValueError(f"{method}: no {' / '.join(spec.kinds)} measurements in this "
                          "scenario's tracks")
     if family == "com_offset":
-        if options.pop("with_states", False):
+        if draw.get("with_states", False):
             data = [obs, *data]
         t0 = min(float(np.min(d.t)) for d in data)
         k = int(np.argmin(np.abs(traj.t - t0)))
@@ -143,15 +145,15 @@ def _measured_estimate(e, values, obs, traj, truth):
         r, v = kepler_states(traj.r_c[k], traj.v_c[k], np.array([t0 - traj.t[k]]),
                              float(truth["gm"]))
         return spec.engine(data, attitude=traj, bounds=truth["bounds"], x0=np.r_[r[0], v[0]],
-                           truth=truth["com_offset"], **options)
-    att = obs if options.pop("with_attitude", False) else None
+                           truth=truth["com_offset"], options=opts)
+    att = obs if draw.get("with_attitude", False) else None
     t0 = min(float(np.min(d.t)) for d in data + ([att] if att is not None else []))
     k = int(np.searchsorted(traj.t, t0 - 1e-6))
     orbit = {"r0": traj.r_c[k], "v0": traj.v_c[k], "t0": float(traj.t[k]),
              "c": truth["com_offset"]}
     start = {"q0": traj.q[k], "omega0": traj.omega[k], "ratios": truth["ratios"]}
     return spec.engine(data, orbit=orbit, start=start, attitude=att, truth=truth["ratios"],
-                       **options)
+                       options=opts)
 
 
 def execute_draw(payload: dict, truth: dict | None = None) -> dict:

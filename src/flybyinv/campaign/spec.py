@@ -155,10 +155,15 @@ def _check_estimator(e: _Table, index: int) -> Estimator:
         options = e.table.get("options", {})
         if not isinstance(options, dict):
             e.fail("options", f"must be a table, got {options!r}")
-        bad = sorted(set(options) - set(spec.options))
+        bad = sorted(set(options) - set(spec.option_names()))
         if bad:
             e.fail("options", f"has unknown option {bad[0]!r} for {family} method {method!r}; "
-                   f"allowed: {', '.join(spec.options)}")
+                   f"allowed: {', '.join(spec.option_names())}")
+        try:   # parsed into the estimator's options object: its checks, once, on load
+            spec.options.from_mapping({k: v for k, v in options.items()
+                                       if k not in spec.draw_options})
+        except (EstimationError, ValueError, TypeError) as exc:
+            e.fail("options", f"is invalid for {family} method {method!r}: {exc}")
         name = e.string("name", method)
         return Estimator(name=name, family=family, method=method, options=dict(options),
                          configurations=e.strings("configurations", ("*",)))

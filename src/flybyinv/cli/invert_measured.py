@@ -33,6 +33,8 @@ import numpy as np
 
 from ..errors import FlybyinvError
 from ..invert.common.trust import STATUS_MODEL_REJECTED
+from ..invert.inertia.batch_measured import BatchMeasuredOptions
+from ..invert.offset.joint_measured import JointMeasuredOptions
 
 POSITION_KINDS = ("radar_delay", "radar_doppler", "optical_astrometry")
 ATTITUDE_KINDS = ("photometry", "landmark_imaging")
@@ -281,12 +283,13 @@ def run_measured(args, inertia_options: dict, com_options: dict) -> tuple:
         for p in ades_paths:
             read_ades(p, epoch=ref.epoch, gm=ref.gm, apriori=spk)
     c_truth = None if truth_body is None else truth_body.com_offset
+    com_opts = {k: v for k, v in com_options.items() if k != "gm"}
     com = joint_measured(data, attitude=attitude_com, bounds=box, x0=x0, truth=c_truth,
-                         **com_options)
-    com.meta["apriori_orbit"] = apriori_source
+                         gm=com_options.get("gm"), options=JointMeasuredOptions.from_mapping(
+                             com_opts, source="--com-option"))
     flown = "kepler" if ref.perturbations is None else "+".join(ref.perturbations.names)
     provenance = {"force_model": flown, "force_model_source": "data", "data_force_model": flown}
-    com.meta.update(provenance)
+    com = replace(com, meta={**com.meta, "apriori_orbit": apriori_source, **provenance})
 
     ratios_truth = None if truth_body is None else truth_body.normalised_ratios
     dropped = 0
@@ -306,10 +309,13 @@ def run_measured(args, inertia_options: dict, com_options: dict) -> tuple:
             t_all.append(np.asarray(attitude.t, float))
         t0 = float(np.min(np.concatenate(t_all)))
         start, start_source = _spin_start(args, attitude, t0, bounds_body.normalised_ratios)
-        opts = {k: v for k, v in inertia_options.items() if k != "moments3"}
-        m3 = inertia_options.get("moments3", "auto")
+        opts = BatchMeasuredOptions.from_mapping(
+            {k: v for k, v in inertia_options.items() if k not in ("moments3", "gm")},
+            source="--option")
+        m3, gm_i = inertia_options.get("moments3", "auto"), inertia_options.get("gm")
         est = batch_measured(att_meas, orbit=com, start=start, attitude=attitude,
-                             truth=ratios_truth, moments3=m3 is True, **opts)
+                             truth=ratios_truth, gm=gm_i,
+                             options=opts.replace(moments3=m3 is True))
         if m3 == "auto":
             # degree 2 first; when its fit statistics reject the model (status -5: a torque
             # term missing) the degree-3 fit, kept if it is accepted (on the 11 h plan arc:
@@ -318,13 +324,13 @@ def run_measured(args, inertia_options: dict, com_options: dict) -> tuple:
                       "degree2_status": est.status, "degree2_message": est.message}
             if est.status == STATUS_MODEL_REJECTED:
                 est3 = batch_measured(att_meas, orbit=com, start=start, attitude=attitude,
-                                      truth=ratios_truth, moments3=True, **opts)
+                                      truth=ratios_truth, gm=gm_i,
+                                      options=opts.replace(moments3=True))
                 choice.update(degree3_status=est3.status, degree3_message=est3.message)
                 if est3.status > 0:
                     est = est3
             est.meta["torque_degree_choice"] = choice
-        est.meta["start_source"] = start_source
-        est.meta.update(provenance)
+        est = replace(est, meta={**est.meta, "start_source": start_source, **provenance})
         inertia_route = ("batch_measured on " + " + ".join(
             [v.kind for v in att_meas] + (["attitude samples"] if attitude is not None
                                           else [])) + " along the joint_measured orbit")
@@ -347,9 +353,11 @@ def run_measured(args, inertia_options: dict, com_options: dict) -> tuple:
     return est, com, record
 
 
-_JOINT_OPTIONS = ("std_max_frac", "max_nfev", "perturbations", "gm")
-_BATCH_OPTIONS = ("moments3", "consider_orbit", "max_nfev", "std_max", "step_tol",
-                  "perturbations", "gm")
+_JOINT_OPTIONS = JointMeasuredOptions.names() + ("gm",)
+"""--com-option keys: the joint fit's options, and ``gm`` (m^3/s^2; default the data's)."""
+_BATCH_OPTIONS = BatchMeasuredOptions.names() + ("gm",)
+"""--option keys: the measured batch fit's options (``moments3`` also "auto": degree 2, degree 3
+when degree 2 is rejected), and ``gm``."""
 
 
 def _only(options: dict, allowed, flag: str, who: str) -> dict:
@@ -403,7 +411,10 @@ def run(args) -> int:
             out[fam] = d
         out["body"] = I._body_record(args.body, args.units)
         out["run"] = {**record, "observations": list(args.observations),
-                      "options": {"inertia": inertia_options, "com_offset": com_options},
+                      "options": {"inertia": est.options.to_dict(),
+                                  "com_offset": com.options.to_dict(),
+                                  "given": {"inertia": inertia_options,
+                                            "com_offset": com_options}},
                       "exit_code": rc}
         print(json.dumps(out, indent=2, default=str))
     else:

@@ -17,10 +17,12 @@ from dataclasses import dataclass
 from .common.options import EstimatorOptions
 from .inertia import batch as _batch
 from .inertia import euler_pso, integral, linear, segmented
+from .inertia.batch_measured import BatchMeasuredOptions
 from .inertia.batch_setup import BatchOptions
 from .offset import batch as _batch_com
 from .offset import joint_perturbed, kepler_fit
 from .offset.joint import JointOptions
+from .offset.joint_measured import JointMeasuredOptions
 
 
 @dataclass(frozen=True)
@@ -103,14 +105,20 @@ register()
 @dataclass(frozen=True)
 class MeasuredMethodSpec:
     """An estimator of instrument measurements (issue 17): ``family``, the ``engine`` (called as
-    ``engine(data, **options)`` by the campaign draw, which supplies the attitude, orbit and
-    start of :mod:`flybyinv.campaign.draw`), the ``options`` a campaign may set and the
-    measurement ``kinds`` it fits."""
+    ``engine(data, ..., options=...)`` by the campaign draw, which supplies the attitude, orbit
+    and start of :mod:`flybyinv.campaign.draw`), its ``options`` class, the ``draw_options`` a
+    campaign may set besides (which data the draw hands it) and the measurement ``kinds`` it
+    fits."""
 
     family: str
     engine: Callable
-    options: tuple
+    options: type[EstimatorOptions]
+    draw_options: tuple
     kinds: tuple
+
+    def option_names(self) -> tuple:
+        """Every option a campaign's ``[[estimator]]`` may set for this method."""
+        return self.options.names() + self.draw_options
 
 
 def _joint_measured(*args, **kw):
@@ -125,17 +133,18 @@ def _batch_measured(*args, **kw):
 
 MEASURED_METHODS: dict[str, MeasuredMethodSpec] = {
     "joint-measured": MeasuredMethodSpec(
-        "com_offset", _joint_measured, ("std_max_frac", "max_nfev", "with_states"),
+        "com_offset", _joint_measured, JointMeasuredOptions, ("with_states",),
         ("radar_delay", "radar_doppler", "optical_astrometry")),
     "batch-measured": MeasuredMethodSpec(
-        "inertia", _batch_measured, ("moments3", "consider_orbit", "max_nfev", "std_max",
-                                     "step_tol", "with_attitude"),
+        "inertia", _batch_measured, BatchMeasuredOptions, ("with_attitude",),
         ("photometry", "landmark_imaging")),
 }
 """Estimators on instrument measurements by ``method=`` name (campaign ``[[estimator]]``)."""
 
 
-def register_measured_method(name: str, family: str, engine: Callable, options: tuple,
-                             kinds: tuple) -> None:
+def register_measured_method(name: str, family: str, engine: Callable,
+                             options: type[EstimatorOptions], kinds: tuple,
+                             draw_options: tuple = ()) -> None:
     """Add an estimator of measurements under ``method=name``."""
-    MEASURED_METHODS[name] = MeasuredMethodSpec(family, engine, tuple(options), tuple(kinds))
+    MEASURED_METHODS[name] = MeasuredMethodSpec(family, engine, options, tuple(draw_options),
+                                                tuple(kinds))

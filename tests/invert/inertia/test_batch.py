@@ -56,7 +56,9 @@ def test_noise_free_recovers_ratios_and_needs_moments3(rubble):
     sim, tp = rubble
     win = observation_window(_obs(sim, (tp - 1.0e4, tp + 1.0e4)), None)
     truth = np.array(sim.body.normalised_ratios)
-    est = batch(win, gm=GM, truth=truth, options=BatchOptions(moments3=True, moments3_truth=M3.normalised_moments3(sim.body)))
+    est = batch(win, gm=GM, truth=truth,
+                options=BatchOptions(moments3=True,
+                                     moments3_truth=M3.normalised_moments3(sim.body)))
     # done-when: <= 1e-8 relative with the matching model (observed ~1e-12)
     assert est.success and np.all(np.abs(est.errors) < 1e-8), est.errors
     no_m3 = batch(win, gm=GM, truth=truth, options=BatchOptions(moments3=False))

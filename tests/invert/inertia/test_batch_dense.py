@@ -123,7 +123,8 @@ def test_fast_batch_matches_the_old_path_within_a_small_fraction_of_sigma(rubble
     win = observation_window(obs, None)
     truth = np.array(sim.body.normalised_ratios)
     fast = batch(win, gm=GM, truth=truth)
-    old = batch(win, gm=GM, truth=truth, options=BatchOptions(dense=False, max_step=5.0, share_start=False, start_stride=1))
+    old = batch(win, gm=GM, truth=truth,
+                options=BatchOptions(dense=False, max_step=5.0, share_start=False, start_stride=1))
     assert fast.meta["dense_output"] and not old.meta["dense_output"]
     assert fast.meta["step_grid"]["steps"] < win.t.size / 4
     assert fast.torque_degree == old.torque_degree == degree

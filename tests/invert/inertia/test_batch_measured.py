@@ -34,7 +34,7 @@ from scipy import stats
 from scipy.spatial.transform import Rotation
 
 from flybyinv.invert.crb import cramer_rao_bound
-from flybyinv.invert.inertia.batch_measured import batch_measured
+from flybyinv.invert.inertia.batch_measured import BatchMeasuredOptions, batch_measured
 from flybyinv.observe.measurements.simulate import MeasurementTrack, observe_measurements
 from flybyinv.observe.noise import InstrumentNoise
 from flybyinv.scenarios import load_scenario, simulate
@@ -90,10 +90,11 @@ def noisy(value, rng):
     return value.with_values(value.values + err)
 
 
-def _fit(data, orbit, start, truth, **kw):
+def _fit(data, orbit, start, truth, attitude=None, **options):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return batch_measured(data, orbit=orbit, start=start, truth=truth, **kw)
+        return batch_measured(data, orbit=orbit, start=start, truth=truth, attitude=attitude,
+                              options=BatchMeasuredOptions(**options))
 
 
 def _state_errors(est, sim):

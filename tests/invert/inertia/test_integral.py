@@ -24,7 +24,8 @@ def test_simpson_weights_integrate_cubics_exactly():
 
 def test_noise_free_matching_model(scipy_perigee):
     truth = normalised_ratios(S.ellipsoid_inertia())
-    est = integral(observation_window(scipy_perigee, None), gm=GM, truth=truth, options=IntegralOptions(com_offset=S.COM))
+    est = integral(observation_window(scipy_perigee, None), gm=GM, truth=truth,
+                   options=IntegralOptions(com_offset=S.COM))
     # done-when bar for the closed forms: <= 1e-8 relative (Simpson error ~(h/tau)^4 / 180)
     assert est.success and np.all(np.abs(est.errors) < 1e-8), est.errors
 
@@ -50,7 +51,8 @@ def test_scatter_matches_formal_sigma(scipy_perigee):
     truth = normalised_ratios(S.ellipsoid_inertia())
     err, sig = [], []
     for seed in range(16):
-        est = integral(observation_window(S.with_noise(scipy_perigee, seed), None), gm=GM, options=IntegralOptions(com_offset=S.COM))
+        est = integral(observation_window(S.with_noise(scipy_perigee, seed), None), gm=GM,
+                       options=IntegralOptions(com_offset=S.COM))
         err.append(est.x - truth)
         sig.append(np.sqrt(np.diag(est.covariance)))
     err = np.array(err)

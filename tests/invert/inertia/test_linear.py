@@ -80,7 +80,8 @@ def test_spaced_derivative_is_the_stencil_on_a_polynomial():
 
 def test_noise_free_matching_model_recovers_ratios(scipy_perigee):
     # scipy fixture: MacCullagh torque, Kepler orbit, c known. Done-when: <= 1e-8 relative.
-    est = linear(observation_window(scipy_perigee, None), gm=GM, truth=_truth_ratios(), options=LinearOptions(com_offset=S.COM))
+    est = linear(observation_window(scipy_perigee, None), gm=GM, truth=_truth_ratios(),
+                 options=LinearOptions(com_offset=S.COM))
     assert est.success and est.meta["stencil_spacing"] == 1
     assert np.all(np.abs(est.errors) < 1e-8), est.errors
     assert est.covariance.shape == (5, 5) and est.covariance_reason == ""
@@ -92,8 +93,11 @@ def test_noise_free_degree4_truth_needs_moments3(rubble):
     win = observation_window(_obs(sim, (tp - 1.0e4, tp + 1.0e4)), None)
     truth = np.array(sim.body.normalised_ratios)
     m3 = M3.normalised_moments3(sim.body)
-    with_m3 = linear(win, gm=GM, truth=truth, options=LinearOptions(com_offset=sim.body.com_offset, moments3=True, moments3_truth=m3))
-    without = linear(win, gm=GM, truth=truth, options=LinearOptions(com_offset=sim.body.com_offset, moments3=False))
+    with_m3 = linear(win, gm=GM, truth=truth,
+                     options=LinearOptions(com_offset=sim.body.com_offset, moments3=True,
+                                           moments3_truth=m3))
+    without = linear(win, gm=GM, truth=truth,
+                     options=LinearOptions(com_offset=sim.body.com_offset, moments3=False))
     assert without.torque_degree == 2 and with_m3.torque_degree == 3
     # matching model (octupole estimated): <= 1e-8 relative (observed ~1e-11)
     assert np.all(np.abs(with_m3.errors) < 1e-8), with_m3.errors
@@ -108,7 +112,8 @@ def test_reference_point_as_centre_of_mass_biases(rubble):
     sim, tp = rubble
     win = observation_window(_obs(sim, (tp - 1.0e4, tp + 1.0e4)), None)
     truth = np.array(sim.body.normalised_ratios)
-    paper_like = linear(win, gm=GM, truth=truth, options=LinearOptions(com_offset=None, moments3=True))
+    paper_like = linear(win, gm=GM, truth=truth,
+                        options=LinearOptions(com_offset=None, moments3=True))
     fitted = linear(win, gm=GM, truth=truth, options=LinearOptions(com_offset="fit", moments3=True))
     # the ~13 m offset at ~4e7 m is a 3e-7 geometry error: the ratios move by >1e-8; the
     # joint-fit offset (noise-free, ~1e-4 m) removes it
@@ -189,7 +194,8 @@ def test_principal_axis_spin_far_from_earth_is_not_observable():
     t = np.arange(0.0, 4000.0 + 1.0, 5.0)
     clean = S.simulate(t, omega0=5.82e-5 * axis, t_before=1.0e5)
     with pytest.warns(ObservabilityWarning):
-        est = linear(observation_window(S.with_noise(clean, 1), None), gm=GM, options=LinearOptions(com_offset=S.COM))
+        est = linear(observation_window(S.with_noise(clean, 1), None), gm=GM,
+                     options=LinearOptions(com_offset=S.COM))
     assert est.status < 0
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from flybyinv.errors import EstimationError
-from flybyinv.invert.offset.joint_measured import joint_measured
+from flybyinv.invert.offset.joint_measured import JointMeasuredOptions, joint_measured
 from flybyinv.observe import NoiseModel, observe
 
 BOX = np.array([[-250.0, 250.0]] * 3)
@@ -35,7 +35,7 @@ def test_noise_free_radar_and_astrometry_recover_the_truth(truth):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         est = joint_measured(data, attitude=truth, bounds=BOX, x0=x0, truth=T.C,
-                             perturbations=None)
+                             options=JointMeasuredOptions(perturbations=None))
     sigma = np.sqrt(np.diag(est.meta["covariance_full"]))
     assert np.all(np.abs(est.errors) <= 1e-6 * sigma[6:9])
     assert np.all(np.abs(np.array(est.meta["initial_state"]) - state) <= 1e-6 * sigma[:6])
@@ -62,9 +62,9 @@ def test_any_mix_with_state_observations_is_weighted_by_each_covariance(truth):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         alone = joint_measured([clean], attitude=truth, bounds=BOX, truth=T.C,
-                               perturbations=None)
+                               options=JointMeasuredOptions(perturbations=None))
         both = joint_measured([clean, *meas], attitude=truth, bounds=BOX, truth=T.C,
-                              perturbations=None)
+                              options=JointMeasuredOptions(perturbations=None))
     s_alone = np.sqrt(np.diag(alone.covariance))
     s_both = np.sqrt(np.diag(both.covariance))
     assert np.all(s_both < s_alone)
@@ -80,8 +80,10 @@ def test_attitude_missing_at_a_sample_is_an_error_naming_it(truth):
                         truth.omega[cut], meta=truth.meta)
     with pytest.raises(EstimationError, match=r"radar_delay \(mono\+bi\): no attitude sample "
                                               r"at t = [\d.]+ s \(\d+ of \d+ samples lack one"):
-        joint_measured(data, attitude=short, bounds=BOX, x0=x0, perturbations=None)
+        joint_measured(data, attitude=short, bounds=BOX, x0=x0,
+                       options=JointMeasuredOptions(perturbations=None))
     with pytest.raises(EstimationError, match="measurements alone need an a-priori orbit"):
-        joint_measured(data, attitude=truth, bounds=BOX, perturbations=None)
+        joint_measured(data, attitude=truth, bounds=BOX,
+                       options=JointMeasuredOptions(perturbations=None))
     with pytest.raises(EstimationError, match="pass `attitude=`"):
-        joint_measured(data, bounds=BOX, x0=x0, perturbations=None)
+        joint_measured(data, bounds=BOX, x0=x0, options=JointMeasuredOptions(perturbations=None))

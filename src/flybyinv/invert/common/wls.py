@@ -187,7 +187,8 @@ def check_moments3(name, v):
     moments3_mode(v)
 
 
-def _moments3_truth(name, v):
+def check_moments3_truth(name, v):
+    """The ``moments3_truth`` option: None or the ten T3 / Ixx (m)."""
     if v is not None and np.shape(v) != (10,):
         raise EstimationError(f"`{name}` must be the ten T3 / Ixx (m), got shape {np.shape(v)}")
 
@@ -205,7 +206,7 @@ class WlsOptions(EstimatorOptions):
                                   "degree-3 moments too (torque degree 3); 'auto': keep them "
                                   "when significant", check=check_moments3)
     moments3_truth: tuple | None = option(None, "(10,) or None", "true T3 / Ixx (m), for the "
-                                          "moments' errors", check=_moments3_truth)
+                                          "moments' errors", check=check_moments3_truth)
     snr_min: float = option(10.0, "float", "response test: status -1 below this signal-to-"
                             "noise", check=real(positive=True))
     std_max: float = option(0.01, "float", "conditioning test: status -2 when a ratio's "

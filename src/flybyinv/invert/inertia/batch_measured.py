@@ -40,7 +40,16 @@ from ..attitude import KAPPA_START, STEP_TOL, AttitudeArc, graded_steps
 from ..common import moments3 as M3
 from ..common.adequacy import check_model, fit_statistics
 from ..common.estimate import InertiaEstimate
-from ..common.wls import relative_errors, warn_status
+from ..common.options import (
+    EstimatorOptions,
+    boolean,
+    check_force_model,
+    integer,
+    option,
+    options_class,
+    real,
+)
+from ..common.wls import check_moments3_truth, relative_errors, warn_status
 from ..orbit import kepler_states, orbit_stm
 from ..orbit_perturbed import PerturbedOrbit, perturbations_from
 from .batch_fit import STATUS
@@ -115,9 +124,31 @@ def checked_measured_arc(t, orbit, gm, x0, problem_for, *, omega_max, tol, pertu
                  "largest_step_s": arc.step}
 
 
-def batch_measured(data, *, orbit, start, attitude=None, gm=None, perturbations="data",
-                   moments3=False, consider_orbit=True, max_nfev=30, std_max=0.01,
-                   truth=None, moments3_truth=None, step_tol=STEP_TOL) -> InertiaEstimate:
+@options_class
+class BatchMeasuredOptions(EstimatorOptions):
+    """Options of the batch fit on photometry and landmark imaging (``method="batch-measured"``,
+    module docstring)."""
+
+    method = "batch-measured"
+    perturbations: object = option("data", "'data', None or Perturbations", "the orbit's force "
+                                   "model and the tidal torques; 'data': the data's record",
+                                   check=check_force_model)
+    moments3: bool = option(False, "bool", "fit the seven observable degree-3 moments too "
+                            "(torque degree 3)", check=boolean())
+    consider_orbit: bool = option(True, "bool", "add the orbit's covariance as a consider "
+                                  "covariance (when it has one)", check=boolean())
+    max_nfev: int = option(30, "int", "least-squares evaluations", check=integer(1))
+    std_max: float = option(0.01, "float", "status -2 when a ratio's sigma exceeds it",
+                            check=real(positive=True))
+    moments3_truth: tuple | None = option(None, "(10,) or None", "true T3 / Ixx (m), for the "
+                                          "moments' errors", check=check_moments3_truth)
+    step_tol: float = option(STEP_TOL, "float", "bound on the propagation error (whitened "
+                             "residual norm, :func:`checked_measured_arc`)",
+                             check=real(positive=True))
+
+
+def batch_measured(data, *, orbit, start, attitude=None, gm=None, truth=None,
+                   options: BatchMeasuredOptions | None = None) -> InertiaEstimate:
     """Batch least squares of the attitude arc on photometry and/or landmark imaging (module
     docstring).
 
@@ -135,18 +166,10 @@ def batch_measured(data, *, orbit, start, attitude=None, gm=None, perturbations=
         Attitude and angular-velocity samples fitted besides the measurements (their sigmas).
     gm : float, optional
         Default the data's.
-    perturbations : "data", None or Perturbations
-        The orbit's force model and the tidal torques (default the data's record).
-    moments3 : bool
-        Fit the seven observable degree-3 moments too (torque degree 3).
-    consider_orbit : bool
-        Add the orbit's covariance as a consider covariance (when it has one).
-    max_nfev, std_max
-        Least-squares evaluations; status -2 when a ratio's sigma exceeds ``std_max``.
-    truth, moments3_truth : optional
-        True ratios (5,) and ``T3 / Ixx`` (10,) m for the errors.
-    step_tol : float
-        Bound on the propagation error (whitened residual norm, :func:`checked_measured_arc`).
+    truth : (5,), optional
+        True ratios for the errors.
+    options : BatchMeasuredOptions, optional
+        The estimator's options (force model, torque degree, consider orbit, tolerances).
 
     Returns
     -------
@@ -156,6 +179,7 @@ def batch_measured(data, *, orbit, start, attitude=None, gm=None, perturbations=
         ``step_grid``.
     """
     t_wall = time.perf_counter()
+    o = BatchMeasuredOptions() if options is None else options
     data = [d for d in data]
     if not data and attitude is None:
         raise EstimationError("no measurements to fit")
@@ -170,9 +194,9 @@ def batch_measured(data, *, orbit, start, attitude=None, gm=None, perturbations=
             if getattr(d.model, key) != getattr(model0, key):
                 raise EstimationError(f"the data are not of one run: `{key}` differs")
     gm = model0.gm if gm is None else float(gm)
-    pert = model0.perturbations if isinstance(perturbations, str) and perturbations == "data" \
-        else perturbations_from(perturbations)
-    n_m = 7 if moments3 else 0
+    pert = (model0.perturbations if isinstance(o.perturbations, str)
+            else perturbations_from(o.perturbations))
+    n_m = 7 if o.moments3 else 0
     r0, v0, t_orb, cov_orb, c, orbit_source = _orbit(orbit)
     q0, w0, ratios0, u0 = _start(start, n_m)
     times = [np.asarray(d.t, float) for d in data]
@@ -184,7 +208,7 @@ def batch_measured(data, *, orbit, start, attitude=None, gm=None, perturbations=
     if t_orb > t[0] + 1e-6:
         raise EstimationError(f"the orbit's epoch ({t_orb} s) is after the first sample "
                               f"({t[0]} s)")
-    consider = bool(consider_orbit and cov_orb is not None)
+    consider = bool(o.consider_orbit and cov_orb is not None)
     if pert is None:
         if consider:
             r_c, v_c, stm = orbit_stm(r0, v0, t - t_orb, gm, central=True)
@@ -215,9 +239,9 @@ def batch_measured(data, *, orbit, start, attitude=None, gm=None, perturbations=
     x0 = np.r_[np.zeros(3), w0, ratios0, u0]
     arc, step_info = checked_measured_arc(
         t, (r0, v0, t_orb), gm, x0, problem_for, omega_max=float(np.linalg.norm(w0)),
-        tol=step_tol, perturbations=pert, orbit_columns=consider)
+        tol=o.step_tol, perturbations=pert, orbit_columns=consider)
     prob = problem_for(arc)
-    res = prob.solve(x0, max_nfev)
+    res = prob.solve(x0, o.max_nfev)
     x = res.x
     white = prob.white(x)
     J = prob.jac(x)
@@ -232,7 +256,7 @@ def batch_measured(data, *, orbit, start, attitude=None, gm=None, perturbations=
     sig = np.sqrt(np.clip(np.diag(cov_total)[6:11], 0, None))
     if singular:
         sig = np.full(5, np.inf)
-    status = -2 if singular or np.any(~(sig <= std_max)) else 1
+    status = -2 if singular or np.any(~(sig <= o.std_max)) else 1
     if status > 0 and res.status == 0:
         status = 3
     warn_status(status, STATUS)
@@ -256,7 +280,7 @@ def batch_measured(data, *, orbit, start, attitude=None, gm=None, perturbations=
         "sigma_noise_only": np.sqrt(np.clip(np.diag(cov)[6:11], 0, None)).tolist(),
         "fit": fs, "singular_values": sv.tolist(), "lsq_status": int(res.status),
         "lsq_message": res.message, "propagations": prob.nprop, "step_grid": {
-            **step_info, "tol": float(step_tol)}, "torque_degree": 3 if n_m else 2,
+            **step_info, "tol": float(o.step_tol)}, "torque_degree": 3 if n_m else 2,
         "moments3": None, "start": {"q0": q0.tolist(), "omega0": w0.tolist(),
                                     "ratios": ratios0.tolist()},
         "noise_free": noise_free, "attitude_t0": q_fit[0].tolist(),
@@ -264,7 +288,7 @@ def batch_measured(data, *, orbit, start, attitude=None, gm=None, perturbations=
         "dynamics": "kepler" if pert is None else "perturbed: " + "+".join(pert.names),
     }
     if n_m:
-        meta["moments3"] = M3.summarise(x[11:], cov_total[11:, 11:], moments3_truth)
+        meta["moments3"] = M3.summarise(x[11:], cov_total[11:, 11:], o.moments3_truth)
     status = check_model(meta, status, fs, "batch (measurements)")
     ratios = x[6:11]
     return InertiaEstimate(
@@ -274,4 +298,4 @@ def batch_measured(data, *, orbit, start, attitude=None, gm=None, perturbations=
         method="batch-measured", seed=None, status=status, message=STATUS[status],
         history_x=np.vstack([ratios0, ratios]),
         history_f=np.array([np.nan, float(np.sum(white ** 2))]),
-        covariance=cov_total[6:11, 6:11], covariance_reason="", meta=meta)
+        covariance=cov_total[6:11, 6:11], covariance_reason="", meta=meta, options=o)

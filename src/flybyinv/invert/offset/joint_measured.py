@@ -45,6 +45,14 @@ from ...observe.measurements.base import (
 from ...observe.whitening import whiten, whiteners
 from ..common.adequacy import check_model, fit_statistics
 from ..common.estimate import ComOffsetEstimate
+from ..common.options import (
+    EstimatorOptions,
+    check_force_model,
+    integer,
+    option,
+    options_class,
+    real,
+)
 from ..common.validate import perturbations_from
 from ..common.wls import FLOOR_REL, skew
 from ..orbit import kepler_states, orbit_stm
@@ -222,8 +230,22 @@ def fit_measured(data, *, attitude, gm, perturbations=None, x0, max_nfev=30,
             "n_residuals": int(white.size)}
 
 
-def joint_measured(data, *, attitude=None, bounds, x0=None, gm=None, perturbations="data",
-                   truth=None, std_max_frac=0.05, max_nfev=30) -> ComOffsetEstimate:
+@options_class
+class JointMeasuredOptions(EstimatorOptions):
+    """Options of the joint orbit and offset fit on state observations and measurements
+    (``method="joint-measured"``, module docstring)."""
+
+    method = "joint-measured"
+    perturbations: object = option("data", "'data', None or Perturbations", "the orbit's force "
+                                   "model: the data's record by default, None for Kepler",
+                                   check=check_force_model)
+    std_max_frac: float = option(0.05, "float", "status -2 when a sigma exceeds this fraction "
+                                 "of the box width", check=real(positive=True))
+    max_nfev: int = option(30, "int", "least-squares evaluations", check=integer(1))
+
+
+def joint_measured(data, *, attitude=None, bounds, x0=None, gm=None, truth=None,
+                   options: JointMeasuredOptions | None = None) -> ComOffsetEstimate:
     """The offset from any mix of state observations and measurements (module docstring).
 
     Parameters
@@ -240,10 +262,11 @@ def joint_measured(data, *, attitude=None, bounds, x0=None, gm=None, perturbatio
         state observations (measurements alone need it).
     gm : float, optional
         Default the data's.
-    perturbations : "data", None or Perturbations
-        The orbit's force model: the data's record by default, None for Kepler.
+    options : JointMeasuredOptions, optional
+        Force model, conditioning test, evaluations.
     """
     t_wall = time.perf_counter()
+    o = JointMeasuredOptions() if options is None else options
     data = list(data)
     if not data:
         raise EstimationError("no data to fit")
@@ -257,8 +280,8 @@ def joint_measured(data, *, attitude=None, bounds, x0=None, gm=None, perturbatio
             raise EstimationError("the data are not of one run: force models "
                                   f"{m.force_model} vs {models[0].force_model}")
     gm = models[0].gm if gm is None else float(gm)
-    pert = models[0].perturbations if isinstance(perturbations, str) and \
-        perturbations == "data" else perturbations_from(perturbations)
+    pert = (models[0].perturbations if isinstance(o.perturbations, str)
+            else perturbations_from(o.perturbations))
     states = [d for d in data if not isinstance(d, Measurements)]
     if attitude is None:
         attitude = next((d for d in states if d.q is not None and d.omega is not None), None)
@@ -280,12 +303,12 @@ def joint_measured(data, *, attitude=None, bounds, x0=None, gm=None, perturbatio
     if x0.shape == (6,):
         x0 = np.r_[x0, 0.0, 0.0, 0.0]
     fit = fit_measured(data, attitude=attitude, gm=gm, perturbations=pert, x0=x0,
-                       max_nfev=max_nfev)
+                       max_nfev=o.max_nfev)
     x, cov = fit["x"], fit["covariance"]
     c, sig = x[6:9], fit["sigma"][6:9]
     bounds = np.asarray(bounds, dtype=float)
     width = bounds[:, 1] - bounds[:, 0]
-    status = -2 if np.any(~(sig <= std_max_frac * width)) else 1
+    status = -2 if np.any(~(sig <= o.std_max_frac * width)) else 1
     fs = fit_statistics(fit["white"], 9, noise_free=fit["noise_free"])
     kinds = sorted({getattr(d, "kind", None) or "+".join(d.observables) for d in data})
     meta = {"kinds": kinds, "n_residuals": fit["n_residuals"], "epoch_s": fit["t0"],
@@ -302,4 +325,4 @@ def joint_measured(data, *, attitude=None, bounds, x0=None, gm=None, perturbatio
         nit=fit["nfev"], nfev=fit["nfev"], wall_time=time.perf_counter() - t_wall,
         method="joint", seed=None, status=status, message=STATUS[status], history_x=c[None],
         history_f=np.array([fit["cost"]]), covariance=cov[6:9, 6:9], covariance_reason="",
-        meta=meta)
+        meta=meta, options=o)
