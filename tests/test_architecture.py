@@ -240,7 +240,7 @@ INVERT_ROOMS = {
     "crb": {"common", "orbit", "orbit_perturbed", "attitude"},
     "registry": {"common", "orbit", "attitude", "inertia", "offset"},
     "frontend": {"common", "registry"},
-    "__init__": {"common", "registry", "frontend"},
+    "__init__": {"common", "registry", "frontend", "inertia", "offset"},
     "shape_error": {"common"},
 }
 """Room of invert/ -> the rooms it may import (its own always allowed). The Cramér–Rao bound is
@@ -269,6 +269,43 @@ def test_invert_rooms_import_one_way():
             allowed = INVERT_ROOMS[room] | {room}
             if to not in allowed and (mod.removeprefix("flybyinv."), to) not in INVERT_EXCEPTIONS:
                 bad.append(f"{mod} imports {t} ({room} -> {to} is not an allowed arrow)")
+    assert not bad, "\n".join(bad)
+
+
+def _engine_stages():
+    """Every registered engine with its options class, and the inner stages that carry the
+    options object on (the batch fit's strategy and set-up, the fixed-degree closed forms)."""
+    from flybyinv.invert.inertia import batch, batch_fit, integral, linear
+    from flybyinv.invert.offset import joint
+    from flybyinv.invert.registry import COM_METHODS, INERTIA_METHODS, MEASURED_METHODS
+
+    out = [(f"{family} {name}", spec.engine, spec.options)
+           for family, reg in (("inertia", INERTIA_METHODS), ("com_offset", COM_METHODS),
+                               ("measured", MEASURED_METHODS))
+           for name, spec in reg.items()]
+    out += [("batch.fit_attitude_arc", batch.fit_attitude_arc, batch.BatchOptions),
+            ("batch_fit.ArcFit", batch_fit.ArcFit.__init__, batch.BatchOptions),
+            ("linear._linear_fixed", linear._linear_fixed, linear.LinearOptions),
+            ("integral._integral_fixed", integral._integral_fixed, integral.IntegralOptions),
+            ("offset.joint.joint", joint.joint, joint.JointOptions)]
+    return out
+
+
+def test_no_engine_signature_repeats_its_options():
+    # issue 19 item 4: an estimator's options live in its options class (defaults, checks,
+    # docs); the engines and the stages inside take the object, never the options one by one
+    import inspect
+
+    bad = []
+    for label, fn, cls in _engine_stages():
+        params = inspect.signature(fn).parameters
+        if "options" not in params:
+            bad.append(f"{label}: takes no `options`")
+        repeated = sorted(set(params) & set(cls.names()))
+        if repeated:
+            bad.append(f"{label} repeats options of {cls.__name__}: {repeated}")
+        if any(p.kind is p.VAR_KEYWORD for p in params.values()):
+            bad.append(f"{label} takes **kwargs (options would slip past the class)")
     assert not bad, "\n".join(bad)
 
 

@@ -17,12 +17,12 @@ from dataclasses import dataclass
 from .common.options import EstimatorOptions
 from .inertia import batch as _batch
 from .inertia import euler_pso, integral, linear, segmented
-from .inertia.batch_measured import BatchMeasuredOptions
+from .inertia.batch_measured import BatchMeasuredOptions, batch_measured
 from .inertia.batch_setup import BatchOptions
 from .offset import batch as _batch_com
 from .offset import joint_perturbed, kepler_fit
 from .offset.joint import JointOptions
-from .offset.joint_measured import JointMeasuredOptions
+from .offset.joint_measured import JointMeasuredOptions, joint_measured
 
 
 @dataclass(frozen=True)
@@ -121,22 +121,12 @@ class MeasuredMethodSpec:
         return self.options.names() + self.draw_options
 
 
-def _joint_measured(*args, **kw):
-    from .offset.joint_measured import joint_measured
-    return joint_measured(*args, **kw)
-
-
-def _batch_measured(*args, **kw):
-    from .inertia.batch_measured import batch_measured
-    return batch_measured(*args, **kw)
-
-
 MEASURED_METHODS: dict[str, MeasuredMethodSpec] = {
     "joint-measured": MeasuredMethodSpec(
-        "com_offset", _joint_measured, JointMeasuredOptions, ("with_states",),
+        "com_offset", joint_measured, JointMeasuredOptions, ("with_states",),
         ("radar_delay", "radar_doppler", "optical_astrometry")),
     "batch-measured": MeasuredMethodSpec(
-        "inertia", _batch_measured, BatchMeasuredOptions, ("with_attitude",),
+        "inertia", batch_measured, BatchMeasuredOptions, ("with_attitude",),
         ("photometry", "landmark_imaging")),
 }
 """Estimators on instrument measurements by ``method=`` name (campaign ``[[estimator]]``)."""

@@ -30,6 +30,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ...dynamics.perturbations import Perturbations
 from ...errors import EstimationError
 
 _DOC, _TYPE, _CHECK = "flybyinv_doc", "flybyinv_type", "flybyinv_check"
@@ -255,14 +256,22 @@ def vector3(*, none: bool = True, strings: tuple = ()):
 
 def check_force_model(name, v):
     """A force-model option: "data" (the observations' own), None (Kepler) or Perturbations."""
-    from .validate import perturbations_from
-
     if not (isinstance(v, str) and v == "data"):
         perturbations_from(v)
 
 
 def force_model(value):
     """The force model an engine flies: "data" unresolved (no observations' model) -> None."""
-    from .validate import perturbations_from
-
     return None if isinstance(value, str) else perturbations_from(value)
+
+
+def perturbations_from(spec) -> Perturbations | None:
+    """``None`` / a :class:`Perturbations` -> Perturbations, or None for a Kepler orbit (no
+    term). A force model travels between stages in the observations' model
+    (``obs.model.perturbations``); records (dicts) are read by :mod:`flybyinv.observe.model`
+    only, so a dict here is an error."""
+    if spec is None or isinstance(spec, Perturbations):
+        return spec if (spec is None or spec.names) else None
+    raise EstimationError("`perturbations` must be None (Kepler) or Perturbations(...), got "
+                          f"{type(spec).__name__} {spec!r:.80}; the data's own force model is "
+                          "`obs.model.perturbations` (the default)")

@@ -177,7 +177,7 @@ def moments3_rule(est) -> tuple[bool, dict]:
 
 
 def fit_torque_degree(fit, moments3, warm=None, **kw):
-    """Run ``fit(moments3=bool, **kw)`` at the degree ``moments3`` asks for ("auto": with the
+    """Run ``fit(degree3=bool, **kw)`` at the degree ``moments3`` asks for ("auto": with the
     degree-3 moments, again without them when they are not significant). The returned estimate's
     warnings are re-issued (those of a discarded fit are not) and the rule is recorded in
     ``meta['torque_degree_rule']``. ``fit`` may return a tuple whose first item is the
@@ -187,15 +187,15 @@ def fit_torque_degree(fit, moments3, warm=None, **kw):
     refit (e.g. start it from the degree-3 solution instead of recomputing the start)."""
     mode = moments3_mode(moments3)
     if mode != "auto":
-        return fit(moments3=mode == "on", **kw)
+        return fit(degree3=mode == "on", **kw)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        res = fit(moments3=True, **kw)
+        res = fit(degree3=True, **kw)
     keep, rule = moments3_rule(res[0] if isinstance(res, tuple) else res)
     if not keep:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            res = fit(moments3=False, **{**kw, **(warm(res) if warm is not None else {})})
+            res = fit(degree3=False, **{**kw, **(warm(res) if warm is not None else {})})
     for w in caught:
         warnings.warn(w.message, w.category, stacklevel=4)
     (res[0] if isinstance(res, tuple) else res).meta["torque_degree_rule"] = rule

@@ -15,8 +15,8 @@ import numpy as np
 
 from ... import GM_EARTH
 from ...body.mass_model import MassModel, normalised_ratios
-from ...dynamics.perturbations import Perturbations
 from ...errors import EstimationError
+from .options import perturbations_from  # noqa: F401  (callers import it here)
 from .stencil import ORDERS, check_uniform
 
 _FIELDS = {"t": (-1,), "r_o": (-1, 3), "v_o": (-1, 3), "q": (-1, 4), "omega": (-1, 3)}
@@ -135,18 +135,6 @@ def observation_window(obs, window) -> ObservationWindow:
         raise EstimationError(f"`window` ({lo:g}, {hi:g}) s holds fewer than 2 samples")
     cut = {k: (None if v is None else np.ascontiguousarray(v[keep])) for k, v in arrays.items()}
     return ObservationWindow(**cut, window=(lo, hi), model=model)
-
-
-def perturbations_from(spec) -> Perturbations | None:
-    """``None`` / a :class:`Perturbations` -> Perturbations, or None for a Kepler orbit (no
-    term). A force model travels between stages in the observations' model
-    (``obs.model.perturbations``); records (dicts) are read by :mod:`flybyinv.observe.model`
-    only, so a dict here is an error."""
-    if spec is None or isinstance(spec, Perturbations):
-        return spec if (spec is None or spec.names) else None
-    raise EstimationError("`perturbations` must be None (Kepler) or Perturbations(...), got "
-                          f"{type(spec).__name__} {spec!r:.80}; the data's own force model is "
-                          "`obs.model.perturbations` (the default)")
 
 
 def check_stencil(win: ObservationWindow, order) -> int:

@@ -133,13 +133,13 @@ def _shared_from(res):
     return {"shared": res[3]}
 
 
-def _fit_fixed(*, moments3, shared=None, **kw):
+def _fit_fixed(*, degree3, shared=None, **kw):
     """The batch fit at a fixed torque degree from the closed-form (or given) start
     (:func:`fit_attitude_arc`); ``shared``: orbit, grid and start from a previous fit of the
     same data (``share_start``). Returns ``(estimate, q_fit, omega_fit, shared record)``."""
     fit = ArcFit(**kw, orbit_record=None if shared is None else shared["orbit"])
     win, start = fit.win, fit.start
-    n_m = 7 if moments3 else 0
+    n_m = 7 if degree3 else 0
     x_att = np.r_[np.zeros(3), win.omega[0]]
     if shared is not None:
         x_att = np.array(shared["x"][0:6])
@@ -150,9 +150,9 @@ def _fit_fixed(*, moments3, shared=None, **kw):
         fit.arc, fit.step_info = shared["arc"], shared["step"]
         label = "degree-3 fit (shared start)"
     elif start is None:
-        lin = fit.closed_form(moments3)
+        lin = fit.closed_form(degree3)
         x_ratio = np.array(lin.x) if lin is not None else None
-        u0 = (np.array(lin.meta["moments3"]["coordinates"]) if (lin is not None and moments3)
+        u0 = (np.array(lin.meta["moments3"]["coordinates"]) if (lin is not None and degree3)
               else np.zeros(n_m))
         label = "linear (closed form)"
     else:

@@ -96,11 +96,13 @@ def sample_batch(win, *, gm, method="mcmc", rng=None, moments3=False, orbit=None
     orbit : optional
         The centre-of-mass orbit as :func:`fit_attitude_arc` takes it (None: the joint fit).
     fit_options : dict, optional
-        Further :func:`fit_attitude_arc` options (``max_step``, ``dense``, ...).
+        Further :class:`~flybyinv.invert.inertia.batch_setup.BatchOptions` (``max_step``,
+        ``dense``, ...).
     sampler_options : dict, optional
         Passed to the sampler (``max_steps``, ``n_walkers``, ``block``, ``nlive``, ...).
     """
     from .batch import _fit_fixed
+    from .batch_setup import BatchOptions
 
     if method not in METHODS:
         raise EstimationError(f"`method` must be one of {METHODS}, got {method!r}")
@@ -109,19 +111,15 @@ def sample_batch(win, *, gm, method="mcmc", rng=None, moments3=False, orbit=None
     if rng is None:
         raise EstimationError("`rng` is required (an int seed or numpy Generator): every "
                               "sampler run is seeded")
-    kw = {"truth": None, "seed": None, "moments3_truth": None, "orbit": orbit, "start": None,
-          "max_step": None, "consider_orbit": False, "max_nfev": 30, "snr_min": 10.0,
-          "std_max": 0.01, "com_offset": "fit", "moments3_prior": None, "perturbations": None,
-          "dense": True, "step_tol": 0.01, "start_stride": "auto"}
-    bad = set(fit_options or {}) - set(kw)
-    if bad:
-        raise EstimationError(f"`fit_options` has unknown option(s) {sorted(bad)}")
-    kw.update(fit_options or {})
+    options = BatchOptions.from_mapping(
+        {"orbit": orbit, "consider_orbit": False, "perturbations": None, **(fit_options or {})},
+        source="`fit_options`")
     import warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        est, _q, _w, rec = _fit_fixed(win=win, gm=gm, moments3=moments3, **kw)
+        est, _q, _w, rec = _fit_fixed(win=win, gm=gm, truth=None, seed=None, options=options,
+                                      degree3=moments3)
     n_m = 7 if moments3 else 0
     x = np.asarray(rec["x"], dtype=float)
     cov = np.asarray(est.meta["covariance_noise_only"], dtype=float)

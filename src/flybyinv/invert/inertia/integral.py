@@ -229,7 +229,7 @@ def integral(win, *, gm, truth=None, gen=None, seed=None,
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            coarse = _integral_fixed(win=half, moments3=est.torque_degree == 3,
+            coarse = _integral_fixed(win=half, degree3=est.torque_degree == 3,
                                      options=o.replace(window_intervals="auto"), **kw)
     except EstimationError:
         return est
@@ -241,14 +241,14 @@ def integral(win, *, gm, truth=None, gen=None, seed=None,
     return replace(est, status=status, message=STATUS[status], meta=meta)
 
 
-def _integral_fixed(*, win, gm, truth, seed, options: IntegralOptions, moments3: bool):
-    """The integral fit at the torque degree ``moments3`` (True: 3)."""
+def _integral_fixed(*, win, gm, truth, seed, options: IntegralOptions, degree3: bool):
+    """The integral fit at the torque degree ``degree3`` (True: 3)."""
     o = options
     window_intervals, com_offset = o.window_intervals, o.com_offset
     t_wall = time.perf_counter()
     c, c_source, com_est = resolve_com(win, com_offset, gm)
-    d = _Data(win, c, gm, moments3)
-    n_m = 7 if moments3 else 0
+    d = _Data(win, c, gm, degree3)
+    n_m = 7 if degree3 else 0
     # starting tensor for the weights: unit-weight solve with a mid-length window
     L0 = _ladder(d.n)[min(3, len(_ladder(d.n)) - 1)] if window_intervals == "auto" \
         else int(window_intervals)
@@ -287,12 +287,12 @@ def _integral_fixed(*, win, gm, truth, seed, options: IntegralOptions, moments3:
         "com_offset_used": None if c is None else c.tolist(), "com_offset_source": c_source,
         "singular_values": sol["sv"].tolist(), "sigma": sig.tolist(), "fit": fs,
         "response_rms_rad_s": response, "response_floor_rad_s": floor,
-        "noise_free": d.noise_free, "moments3": None, "torque_degree": 3 if moments3 else 2,
+        "noise_free": d.noise_free, "moments3": None, "torque_degree": 3 if degree3 else 2,
         "com_offset_consider": consider,
     }
     if com_est is not None:
         meta["com_fit"] = {"c": com_est["c"], "sigma_c": com_est["sigma_c"]}
-    if moments3:
+    if degree3:
         meta["moments3"] = M3.summarise(x[5:], cov[5:, 5:], o.moments3_truth)
         meta["moments3"]["covariance_coordinates"] = cov[5:, 5:].tolist()
     status = check_model(meta, status, fs, "integral")

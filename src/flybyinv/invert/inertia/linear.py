@@ -167,8 +167,8 @@ def linear(win, *, gm, truth=None, gen=None, seed=None,
     return fit_torque_degree(_linear_fixed, o.moments3, **kw)
 
 
-def _linear_fixed(*, win, gm, truth=None, seed=None, options: LinearOptions, moments3: bool):
-    """The closed-form fit at the torque degree ``moments3`` (True: 3) (:class:`LinearOptions`).
+def _linear_fixed(*, win, gm, truth=None, seed=None, options: LinearOptions, degree3: bool):
+    """The closed-form fit at the torque degree ``degree3`` (True: 3) (:class:`LinearOptions`).
     """
     o = options
     order, spacing, com_offset, systematics = o.order, o.spacing, o.com_offset, o.systematics
@@ -178,8 +178,8 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, options: LinearOptions, mom
     s_r, _s_v, s_a, s_w, noise_free = sigma_floors(win)
     c, c_source, com_est = resolve_com(win, com_offset, gm)
     R, s, r_b = geometry(win, c)
-    ctx = StencilSolve(win, h, order, gm, moments3, s, r_b, R, s_w, s_a, s_r)
-    if not moments3 and not noise_free:
+    ctx = StencilSolve(win, h, order, gm, degree3, s, r_b, R, s_w, s_a, s_r)
+    if not degree3 and not noise_free:
         # the octupole checks below need the degree-3 torque-column gradients: computed once,
         # the degree-2 ones are their first five columns (bit for bit; issue 23)
         ctx.fixed.torque_columns(3)
@@ -261,7 +261,7 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, options: LinearOptions, mom
         "sigma": sig.tolist(), "fit": fs, "eiv_bias_predicted": eiv[:5].tolist(),
         "sigma_noise_only": sig_noise.tolist(),
         "systematics_in_covariance": bool(systematics and not noise_free),
-        "torque_degree": 3 if moments3 else 2,
+        "torque_degree": 3 if degree3 else 2,
         "truncation_bias_estimated": sol["trunc"][:5].tolist(), "spacing_scores": ladder,
         "truncation_bias_in_covariance": b_sys[:5].tolist(),
         "com_offset_consider": consider,
@@ -274,7 +274,7 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, options: LinearOptions, mom
     }
     if com_est is not None:
         meta["com_fit"] = {"c": com_est["c"], "sigma_c": com_est["sigma_c"]}
-    if moments3:
+    if degree3:
         meta["moments3"] = M3.summarise(x[5:], cov[5:, 5:], o.moments3_truth)
         meta["moments3"]["covariance_coordinates"] = cov[5:, 5:].tolist()
     meta["second_order_share"] = sol["second_order_share"]
@@ -289,7 +289,7 @@ def _linear_fixed(*, win, gm, truth=None, seed=None, options: LinearOptions, mom
         warnings.warn(msg, EstimateWarning, stacklevel=4)
     status = check_model(meta, status, fs, "linear")
     meta["octupole_bound"] = octupole_bound
-    if not moments3 and not noise_free and status > 0:
+    if not degree3 and not noise_free and status > 0:
         ctx3 = StencilSolve(win, h, order, gm, True, s, r_b, R, s_w, s_a, s_r,
                             fixed=ctx.fixed)
         ctx3.set_tensor(np.r_[x[:5], np.zeros(ctx3.B3.shape[1])])

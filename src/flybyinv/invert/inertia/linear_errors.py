@@ -288,7 +288,7 @@ def degree_by_bound(fit, kw, bound):
     else the degree-3 fit."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        e2 = fit(moments3=False, **kw)  # kw["options"] holds the bound
+        e2 = fit(degree3=False, **kw)  # kw["options"] holds the bound
     check = e2.meta.get("octupole_check")
     frac = max(check["bias_bound_over_sigma"]) if check else 0.0
     if check is None or (frac <= BIAS_MAX_FRAC and check["shift_pvalue"] >= DEGREE3_P):
@@ -297,7 +297,7 @@ def degree_by_bound(fit, kw, bound):
         e2.meta["torque_degree_rule"] = (f"degree 2: an octupole within {bound:g} m biases the "
                                          f"ratios by at most {frac:.3g} sigma")
         return e2
-    e3 = fit(moments3=True, **kw)
+    e3 = fit(degree3=True, **kw)
     e3.meta["octupole_bound"] = bound
     e3.meta["torque_degree_rule"] = (f"degree 3: an octupole within {bound:g} m could bias the "
                                      f"degree-2 ratios by {frac:.3g} sigma")
