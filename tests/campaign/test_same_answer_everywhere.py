@@ -72,4 +72,4 @@ def test_campaign_api_and_cli_agree(draw, tmp_path, capsys):
     cli = json.loads(capsys.readouterr().out)["com_offset"]
     # written with repr, read back bit for bit: the CLI's fit is the same fit
     np.testing.assert_allclose(cli["x"], stored["x"], rtol=0, atol=1e-12)
-    assert cli["meta"]["force_model"] == "earth_j2"
+    assert cli["force_model"] == "earth_j2"

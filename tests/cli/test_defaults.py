@@ -60,7 +60,7 @@ def test_default_invert_is_trusted_and_right_on_a_held_out_body(elongated, capsy
         # a calibrated estimate is within 4 sigma (p ~ 6e-5 per component)
         assert np.all(np.abs(z) < 4.0), (fam, z)
     assert np.all(np.sqrt(np.diag(out["com_offset"]["covariance"])) <= 1.0)   # metre-level
-    assert out["inertia"]["meta"]["force_model"] == "kepler"
+    assert out["inertia"]["force_model"] == "kepler"
 
 
 def test_paper_method_gives_the_paper_pair_and_is_not_trusted_without_sigma(elongated, capsys):
@@ -115,7 +115,7 @@ def test_goldstone_plan_end_to_end_with_no_flags(tmp_path, capsys):
     for fam in ("inertia", "com_offset"):
         est = res[fam]
         assert est["trusted"], (fam, est["reason"])
-        assert est["meta"]["force_model"] == "earth_j2+moon+sun"
+        assert est["force_model"] == "earth_j2+moon+sun"
         sigma = np.sqrt(np.diag(est["covariance"]))
         z = (np.array(est["x"]) - np.array(est["truth"])) / sigma
         assert np.all(np.abs(z) < 4.0), (fam, z)

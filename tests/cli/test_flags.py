@@ -179,10 +179,15 @@ def test_invert_moments3_and_options(perigee_run, capsys):
         out = json.loads(capsys.readouterr().out)
         value = {"on": True, "off": False, "auto": "auto"}[flag]
         if degree is not None:
-            assert out["inertia"]["meta"]["torque_degree"] == degree
+            assert out["inertia"]["torque_degree"] == degree
         else:  # auto: the estimator decides from the data, and says which degree it used
-            assert out["inertia"]["meta"]["torque_degree"] in (2, 3)
-        assert out["run"]["options"]["inertia"] == {"max_nfev": 20, "moments3": value}
+            assert out["inertia"]["torque_degree"] in (2, 3)
+        # the run records the options that differ from the estimator's defaults ("auto" is
+        # batch's), the estimate all of them
+        assert out["run"]["options"]["inertia"] == {"max_nfev": 20, **(
+            {} if value == "auto" else {"moments3": value})}
+        assert out["inertia"]["options"]["moments3"] == value
+        assert out["inertia"]["options_class"] == "BatchOptions"
         assert out["com_offset"]["meta"]["velocities"] is False
     # on, with no estimator that has the option: an error, not a silent no-op
     assert main(_invert(perigee_run, "--method", "paper-pso", "--com-method", "joint",

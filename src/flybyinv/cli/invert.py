@@ -142,8 +142,8 @@ def run(args) -> int:
             "perigee_time_s": tp, "com_first": args.com_first,
             "observations": list(args.observations),
             "observation_model": obs.model.to_meta(),
-            "options": {"inertia": inertia_options.to_dict(),
-                        "com_offset": com_options.to_dict()},
+            "options": {"inertia": inertia_options.changed(),   # all: each estimate's
+                        "com_offset": com_options.changed()},  # "options"
             "warnings": [{"class": c, "message": m} for c, m in getattr(args, "warnings", [])],
             "exit_code": rc}
         print(json.dumps(out, indent=2, default=str))
