@@ -157,6 +157,34 @@ class ChangeProblem:
         self._cache[key] = (white, J, q, w)
         return white, J, q, w
 
+    def orbit_jacobian(self, x, arcs):
+        """Whitened sensitivity of the residuals to the six orbit parameters ``(r0, v0)`` at
+        ``x`` (n, 6, 6): the same chain as :meth:`evaluate` with the orbit columns carried
+        (``arcs``: the two arcs built with ``orbit_columns=True``). Before ``t_c`` the orbit
+        forces the attitude through the tidal torque; after it, through the state at ``t_c``
+        (``S_c``'s orbit columns, the jump ``omega+ = A omega-`` applied) and directly."""
+        arc1, arc2 = arcs
+        phi, w0, rho, dN = x[0:3], x[3:6], x[6:11], x[11:17]
+        q0 = quat_multiply(self.q_ref, rotvec_to_quat(np.ascontiguousarray(phi)))
+        Z0 = np.zeros((6, 17))          # [phi0, omega0, rho (11), orbit (6)]
+        Z0[0:3, 0:3] = right_jacobian(phi)
+        Z0[3:6, 3:6] = np.eye(3)
+        q1, w1, Z1 = arc1.propagate(q0, w0, rho, None, Z0, sens=True, orbit=True)
+        Zc = Z1[-1]
+        A = np.linalg.inv(tensor_after(rho, dN)) @ inertia_matrix(rho)
+        Sc = np.zeros((6, 17))          # d(phi, omega+)(t_c) / d[x (11), orbit (6)]
+        Sc[0:3] = Zc[0:3]
+        Sc[3:6] = A @ Zc[3:6]
+        qc, wp = q1[-1], A @ w1[-1]
+        G0 = np.zeros((6, 17))
+        G0[:, 0:6] = np.eye(6)
+        G = arc2.propagate(qc, wp, ratios_after(rho, dN), None, G0, sens=True, orbit=True)[2]
+        Zo2 = np.einsum("nij,jk->nik", G[:, :, 0:6], Sc[:, 11:17]) + G[:, :, 11:17]
+        k2 = slice(1, None) if self.extra2 else slice(None)
+        Zo = np.concatenate([Z1[:-1, :, 11:17], Zo2[k2]], axis=0)
+        return np.concatenate([-Zo[:, 0:3, :] / self.s_att[:, :, None],
+                               -Zo[:, 3:6, :] / self.s_w[:, :, None]], axis=1)
+
     def solve(self, x0, free, max_nfev):
         """LM over the parameters ``free`` (indices), the others held at ``x0``."""
         x0 = np.asarray(x0, dtype=float)
@@ -197,8 +225,18 @@ class ChangeFit:
         The rigid fit (``dN = 0``) on the same grid.
     chi2, chi2_rigid : float
         Residual sums of squares of the two fits.
-    lr, p_value : float
-        ``chi2_rigid - chi2`` and its chi-square(6) tail probability ("no change").
+    lr : float
+        ``chi2_rigid - chi2`` (the orbit held at its estimate).
+    statistic, p_value : float
+        The test statistic of "no change" and its chi-square(6) tail probability: ``lr``
+        when the orbit is given without a covariance; with the orbit's consider covariance
+        (``consider`` not None) the Wald statistic ``dN^T C^-1 dN`` with ``C`` the total
+        covariance, so an orbit error that the fixed-orbit fits both absorb does not count as
+        a change (``lr`` then overstates the evidence by the orbit's share).
+    covariance_noise_only, consider : (6, 6)
+        The two parts of ``covariance`` (``consider`` None without the orbit's covariance):
+        ``C = C_noise + S P_orbit S^T``, ``S = -(J^T J)^-1 J^T J_orbit`` (as the rigid batch
+        fit, :mod:`.batch_fit`), the orbit's error independent of the attitude data.
     status : int
         1 converged; 3 evaluation limit; -1 the change is not observable (singular).
     """
@@ -217,6 +255,15 @@ class ChangeFit:
     status: int
     message: str
     meta: dict = field(default_factory=dict)
+    statistic: float | None = None
+    covariance_noise_only: np.ndarray | None = None
+    consider: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.statistic is None:
+            object.__setattr__(self, "statistic", self.lr)
+        if self.covariance_noise_only is None:
+            object.__setattr__(self, "covariance_noise_only", self.covariance)
 
     @property
     def ratios_before(self) -> np.ndarray:
@@ -238,7 +285,7 @@ class ChangeFit:
         return {"a": a, "sigma_a": s, "z": a / s, "p_one_sided": float(stats.norm.sf(a / s))}
 
 
-def _arcs(fit: ArcFit, t_c, split):
+def _arcs(fit: ArcFit, t_c, split, orbit_columns=False):
     """The two arcs on the checked grid of the rigid set-up, split at ``t_c``."""
     _, _, t1, t2, _ = split
     r0, v0, t0 = fit.orbit[:3]
@@ -256,7 +303,7 @@ def _arcs(fit: ArcFit, t_c, split):
         step = PAPER_STEP if fit.max_step is None else float(fit.max_step)
         make = [(t1, None, step), (t2, None, step)]
     return tuple(AttitudeArc(tt, (r0, v0, t0), fit.gm, max_step=ms, perturbations=fit.pert,
-                             step=bb) for tt, bb, ms in make)
+                             step=bb, orbit_columns=orbit_columns) for tt, bb, ms in make)
 
 
 def setup(win, *, gm, orbit=None, perturbations=None, start=None, dense=True,
@@ -282,7 +329,8 @@ def setup(win, *, gm, orbit=None, perturbations=None, start=None, dense=True,
 
 
 def fit_change(win, *, gm, t_c, orbit=None, perturbations=None, start=None, dense=True,
-               max_nfev=60, step_tol=STEP_TOL, max_step=None, prepared=None) -> ChangeFit:
+               max_nfev=60, step_tol=STEP_TOL, max_step=None, prepared=None,
+               consider_orbit=True) -> ChangeFit:
     """Fit the attitude arc with and without a step ``dN`` at known ``t_c`` (module docstring).
 
     Parameters
@@ -295,7 +343,12 @@ def fit_change(win, *, gm, t_c, orbit=None, perturbations=None, start=None, dens
         Time of the change (s); >= 2 samples on each side.
     orbit, perturbations, start, dense, step_tol, max_step
         As :func:`flybyinv.invert.inertia.batch.fit_attitude_arc` (``orbit`` None: the joint
-        centre-of-mass fit on the window; its uncertainty is not propagated here).
+        centre-of-mass fit on the window, its covariance the consider covariance).
+    consider_orbit : bool
+        Add the orbit's uncertainty as a consider covariance when the orbit has one (the joint
+        fit's, ``orbit=None``; a given ``{"r0", "v0", "t0", "covariance"}``; a joint
+        estimate), and test "no change" with the Wald statistic of the total covariance
+        (:class:`ChangeFit`). A given orbit without a covariance is taken as exact.
     prepared : (ArcFit, x11), optional
         A :func:`setup` of the same window to reuse (a profile over ``t_c``).
     """
@@ -312,6 +365,20 @@ def fit_change(win, *, gm, t_c, orbit=None, perturbations=None, start=None, dens
     chi2 = float(np.sum(white ** 2))
     cov, sv, singular = normal_inverse(J.reshape(-1, 17))
     lr = max(chi2_r - chi2, 0.0)
+    cov_noise = cov
+    consider = None
+    cov_orb = fit.orbit[3]
+    if consider_orbit and cov_orb is not None:
+        Jo = prob.orbit_jacobian(x, _arcs(fit, t_c, split, orbit_columns=True))
+        Jf = J.reshape(-1, 17)
+        S = -cov @ (Jf.T @ Jo.reshape(-1, 6))
+        consider_full = S @ np.asarray(cov_orb, dtype=float) @ S.T
+        cov = cov + 0.5 * (consider_full + consider_full.T)
+        consider = cov[11:17, 11:17] - cov_noise[11:17, 11:17]
+    c6 = cov[11:17, 11:17]
+    statistic = lr
+    if consider is not None and not singular:
+        statistic = float(x[11:17] @ np.linalg.solve(c6, x[11:17]))
     status = -1 if singular else (3 if (res.status == 0 or res_r.status == 0) else 1)
     msg = {1: "converged: batch fit with a mass change at t_c (LM)",
            3: "maximum number of function evaluations reached",
@@ -319,10 +386,11 @@ def fit_change(win, *, gm, t_c, orbit=None, perturbations=None, start=None, dens
     if status < 0:
         warnings.warn(f"fit_change: {msg}", stacklevel=2)
     return ChangeFit(
-        t_c=float(t_c), delta=x[11:17], covariance=cov[11:17, 11:17],
+        t_c=float(t_c), delta=x[11:17], covariance=c6,
         sigma=np.sqrt(np.clip(np.diag(cov)[11:17], 0, None)), x=x, covariance_full=cov,
         x_rigid=x_r[:11], chi2=chi2, chi2_rigid=chi2_r, lr=lr,
-        p_value=float(stats.chi2.sf(lr, N_CHANGE)), status=status, message=msg,
+        p_value=float(stats.chi2.sf(statistic, N_CHANGE)), status=status, message=msg,
+        statistic=statistic, covariance_noise_only=cov_noise[11:17, 11:17], consider=consider,
         meta={"nfev": int(res.nfev + res_r.nfev), "propagations": prob.nprop,
               "n_samples": int(fit.win.t.size), "noise_free": fit.noise_free,
               "orbit_source": fit.orbit[4], "singular_values": sv.tolist(),
@@ -331,13 +399,15 @@ def fit_change(win, *, gm, t_c, orbit=None, perturbations=None, start=None, dens
 
 def profile_change(win, *, gm, t_grid, **kw) -> dict:
     """The change fit at every ``t_c`` of ``t_grid`` on one set-up: ``{"t_c", "lr", "best"}``
-    (``best``: the :class:`ChangeFit` of largest LR, the profile-likelihood estimate of
+    (``lr``: each fit's test statistic, :attr:`ChangeFit.statistic`; ``best``: the
+    :class:`ChangeFit` of largest statistic, the profile-likelihood estimate of
     ``t_c`` on the grid). The maximum LR over a grid is *not* chi-square(6)."""
     keys = ("orbit", "perturbations", "start", "dense", "step_tol", "max_step")
     prepared = setup(win, gm=gm, **{k: kw[k] for k in keys if k in kw})
     fits = [fit_change(win, gm=gm, t_c=float(tc), prepared=prepared,
-                       max_nfev=kw.get("max_nfev", 60)) for tc in t_grid]
-    lr = np.array([f.lr for f in fits])
+                       max_nfev=kw.get("max_nfev", 60),
+                       consider_orbit=kw.get("consider_orbit", True)) for tc in t_grid]
+    lr = np.array([f.statistic for f in fits])
     return {"t_c": np.asarray(t_grid, dtype=float), "lr": lr, "fits": fits,
             "best": fits[int(np.argmax(lr))]}
 

@@ -117,12 +117,12 @@ def flag_mass_change(est, win, *, gm, t_grid, orbit=None, perturbations=None,
     q = float(stats.chi2.isf(p_flag / t_grid.size, N_CHANGE))
     record = {"t_grid_s": t_grid.tolist(), "lr": prof["lr"].tolist(), "threshold": q,
               "p_flag": p_flag, "t_c_best_s": best.t_c, "delta_best": best.delta.tolist(),
-              "sigma_best": best.sigma.tolist(), "significant": bool(best.lr > q)}
+              "sigma_best": best.sigma.tolist(), "significant": bool(best.statistic > q)}
     meta = dict(est.meta, mass_change_check=record)
-    if best.lr <= q:
+    if best.statistic <= q:
         return replace(est, meta=meta)
     msg = (f"possible change in the mass distribution at t_c ~ {best.t_c:.0f} s: the attitude "
-           f"before and after it fits two rigid bodies far better than one (LR = {best.lr:.3g}"
+           f"before and after it fits two rigid bodies far better than one (LR = {best.statistic:.3g}"
            f" against {q:.3g} at p = {p_flag:g} over {t_grid.size} times; largest dI/Ixx = "
            f"{best.delta[np.argmax(np.abs(best.delta / best.sigma))]:.3g}); not a missing torque"
            f" term, which would not make a step: fit it with "
