@@ -46,5 +46,12 @@ def test_study_change_quick_writes_numbers_and_figures(quick_run):
     assert abs(n["lr_mean"] - 6.0) < 4 * 0.77
     # 10 draws of the directed z at the 5-sigma slide: N(5, 1), mean +- 0.32; 4 sigma
     assert abs(s["z_mean"] - 5.0) < 4 * 0.32
+    # the Bayes factor per prior width: no change favours "no change" (B10 < 1) in the median
+    # at every width (Occam: ln B10 ~ -6 ln(tau / sigma)); the 5-sigma slide favours "change"
+    # at the default width
+    bn, bs = n["bayes_factor"]["by_prior"], s["bayes_factor"]["by_prior"]
+    assert all(v["median_ln_B10"] < 0 for v in bn.values())
+    assert bs["1e-05"]["median_ln_B10"] > bn["1e-05"]["median_ln_B10"]
     md = (out / "change.md").read_text()
+    assert "Bayes factor B10" in md
     assert "Monte Carlo at t_c = perigee + 1 h" in md and "| 24 | 1 |" in md

@@ -57,6 +57,20 @@ def markdown(result) -> str:
                   f"draws: z mean {s['z_mean']:.2f} sd {s['z_std']:.2f} (expected 5, 1); "
                   f"detected (z > 3) in {100 * s['detected_z_gt_3']:.0f} %, by the omnibus LR "
                   f"at p = 1e-3 in {100 * s['detected_lr_p_1e-3']:.0f} %.")]
+        if "bayes_factor" in n:
+            lines += ["", ("Bayes factor B10 of \"change\" (dI/Ixx ~ N(0, tau^2) per "
+                           "component) over \"no change\" (Laplace = Savage–Dickey), the "
+                           "draws' median ln B10 and the fraction with B10 > 100 (binomial "
+                           "1-sigma):"), "",
+                      ("| tau | no change: median ln B10 | B10 > 100 | slide: median ln B10 |"
+                       " B10 > 100 |"), "|---|---|---|---|---|"]
+            for tau, bn in n["bayes_factor"]["by_prior"].items():
+                bs = s["bayes_factor"]["by_prior"][tau]
+                lines.append(f"| {tau} | {bn['median_ln_B10']:.1f} | "
+                             f"{bn['B10_gt_100']['fraction']:.2f} +- "
+                             f"{bn['B10_gt_100']['sigma']:.2f} | {bs['median_ln_B10']:.1f} | "
+                             f"{bs['B10_gt_100']['fraction']:.2f} +- "
+                             f"{bs['B10_gt_100']['sigma']:.2f} |")
     return "\n".join(lines) + "\n"
 
 

@@ -38,6 +38,7 @@ from ..dynamics import DOP853, MassMomentGravity
 from ..dynamics.mass_change import MassChange, propagate_with_change, reference_shift
 from ..invert.common.wls import skew
 from ..invert.inertia.change import CHANGE_NAMES, P5_TWO_SIDED, fit_change
+from ..invert.inertia.change_bayes import PRIOR_SIGMA, PRIOR_SIGMAS
 from ..invert.inertia.change_bound import change_bound
 from ..invert.orbit import orbit_stm
 from ..scenarios import load_scenario, simulate
@@ -200,7 +201,7 @@ def monte_carlo(case, *, t_c_hours=1.0, draws_null=200, draws_change=50, seed=20
     out = {"t_c_s": t_c, "t_c_after_perigee_h": t_c_hours, "slide_mass_kg": m5, "seed": seed}
     ss = np.random.SeedSequence(seed)
     for label, n in (("null", draws_null), ("slide", draws_change)):
-        lr, z, t0 = [], [], time.perf_counter()
+        lr, z, lnb, t0 = [], [], [], time.perf_counter()
         for i, child in enumerate(ss.spawn(n)):
             rng = np.random.default_rng(child)
             with warnings.catch_warnings():
@@ -211,12 +212,15 @@ def monte_carlo(case, *, t_c_hours=1.0, draws_null=200, draws_change=50, seed=20
                                perturbations=case.pert, start=case.x11[6:11])
             lr.append(f.lr)
             z.append(f.directed(g)["z"])
+            lnb.append([f.bayes_factor(tau)["ln_B10"] for tau in PRIOR_SIGMAS])
             if progress and (i + 1) % 10 == 0:
                 print(f"  {label}: {i + 1}/{n} draws ({time.perf_counter() - t0:.0f} s)",
                       flush=True)
         lr, z = np.array(lr), np.array(z)
+        lnb = np.array(lnb)
         rec = {"draws": n, "lr": lr.tolist(), "z": z.tolist(), "lr_mean": float(lr.mean()),
-               "z_mean": float(z.mean()), "z_std": float(z.std(ddof=1))}
+               "z_mean": float(z.mean()), "z_std": float(z.std(ddof=1)),
+               "bayes_factor": _bayes_summary(lnb)}
         if label == "null":
             rec["false_alarm"] = {}
             for alpha in (0.1, 0.05, 0.01):
@@ -228,6 +232,23 @@ def monte_carlo(case, *, t_c_hours=1.0, draws_null=200, draws_change=50, seed=20
             rec["detected_z_gt_3"] = float(np.mean(z > 3.0))
             rec["detected_lr_p_1e-3"] = float(np.mean(lr > stats.chi2.isf(1e-3, 6)))
         out[label] = rec
+    return out
+
+
+def _bayes_summary(lnb):
+    """Per prior width ``tau``: the draws' ``ln B10`` ("change" over "no change"; Laplace =
+    Savage–Dickey, :mod:`flybyinv.invert.inertia.change_bayes`), median, and the fractions
+    with ``B10 > 1`` and ``B10 > 100`` (Jeffreys' "decisive") with their binomial sigma."""
+    n = lnb.shape[0]
+    out = {"prior_sigmas": list(PRIOR_SIGMAS), "default_prior_sigma": PRIOR_SIGMA,
+           "ln_B10": lnb.tolist(), "by_prior": {}}
+    for j, tau in enumerate(PRIOR_SIGMAS):
+        col = lnb[:, j]
+        rec = {"median_ln_B10": float(np.median(col))}
+        for label, cut in (("B10_gt_1", 0.0), ("B10_gt_100", math.log(100.0))):
+            p = float(np.mean(col > cut))
+            rec[label] = {"fraction": p, "sigma": math.sqrt(max(p * (1 - p), 1.0 / n) / n)}
+        out["by_prior"][f"{tau:g}"] = rec
     return out
 
 

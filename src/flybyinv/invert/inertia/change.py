@@ -273,6 +273,14 @@ class ChangeFit:
     def ratios_after(self) -> np.ndarray:
         return ratios_after(self.x[6:11], self.delta)
 
+    def bayes_factor(self, prior_sigma=None) -> dict:
+        """``B01`` of "no change" over "change" with ``dN ~ N(0, prior_sigma^2 I)`` under
+        "change" (Laplace = Savage–Dickey; :func:`.change_bayes.bayes_factor`; default width
+        :data:`.change_bayes.PRIOR_SIGMA`)."""
+        from .change_bayes import PRIOR_SIGMA, bayes_factor
+        return bayes_factor(self.delta, self.covariance, self.statistic,
+                            prior_sigma=PRIOR_SIGMA if prior_sigma is None else prior_sigma)
+
     def directed(self, g) -> dict:
         """Directed test along a change of known geometry ``dN = a g`` (``g`` (6,), e.g.
         ``dN`` per kg of a slide): GLS ``a_hat = g^T C^-1 dN / g^T C^-1 g``,
