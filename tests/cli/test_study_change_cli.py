@@ -19,7 +19,8 @@ def quick_run(tmp_path_factory):
 def test_study_change_quick_writes_numbers_and_figures(quick_run):
     rc, out = quick_run
     assert rc == 0
-    for name in ("change.json", "change.md", "change_map.png", "change_map.pdf"):
+    for name in ("change.json", "change.md", "change_map.png", "change_map.pdf",
+                 "change_map_ramses.png", "change_map_ramses.pdf"):
         assert (out / name).stat().st_size > 1000, name
     assert (out / "change_map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (out / "change_map.pdf").read_bytes()[:5] == b"%PDF-"
@@ -52,6 +53,12 @@ def test_study_change_quick_writes_numbers_and_figures(quick_run):
     bn, bs = n["bayes_factor"]["by_prior"], s["bayes_factor"]["by_prior"]
     assert all(v["median_ln_B10"] < 0 for v in bn.values())
     assert bs["1e-05"]["median_ln_B10"] > bn["1e-05"]["median_ln_B10"]
+    # ground + Ramses (--quick: perigee -3, 0, +1, +4 h): before the first ground pass only
+    # Ramses gives a "before"; after it Ramses adds < 1 % to the ground's bound
+    ra = {(x["t_c_after_perigee_h"], x["plan"]): x for x in r["ramses"]["rows"]}
+    assert not ra[(0.0, "ground")]["testable"] and ra[(0.0, "ground + Ramses")]["testable"]
+    assert ra[(1.0, "ground + Ramses")]["slide_mass_5sigma_kg"] == pytest.approx(
+        ra[(1.0, "ground")]["slide_mass_5sigma_kg"], rel=0.01)
     md = (out / "change.md").read_text()
-    assert "Bayes factor B10" in md
+    assert "Bayes factor B10" in md and "## Ground + Ramses" in md
     assert "Monte Carlo at t_c = perigee + 1 h" in md and "| 24 | 1 |" in md

@@ -102,5 +102,10 @@ def figures(result, out) -> list[Path]:
 
 def write_change_report(result, out) -> None:
     out = Path(out)
-    (out / "change.md").write_text(markdown(result))
+    text = markdown(result)
+    if "ramses" in result:
+        from ..studies import change_ramses
+        text += "\n" + change_ramses.markdown(result["ramses"])
+        change_ramses.figure(result["ramses"], out)
+    (out / "change.md").write_text(text)
     figures(result, out)

@@ -48,6 +48,9 @@ from ..scenarios.simulate import initial_state, observe_tracking, perturbations_
 T_C_HOURS = (1.0, 1.5, 2.0, 3.0, 4.0, 8.0, 16.0, 24.0)
 """Times of the change after perigee (h) on the map (the first Goldstone pass starts 0.5 h
 after perigee: no data before perigee, so an earlier change has no 'before')."""
+T_C_HOURS_RAMSES = (-6.0, -3.0, -1.0, 0.0, 1.0, 2.0, 4.0, 8.0, 16.0, 24.0)
+"""The ground + Ramses map's times (:mod:`.change_ramses`): Ramses sees the body before
+perigee, so a change at or before it is testable there."""
 NOISE_FACTORS = (0.1, 1.0, 10.0, 100.0, 1000.0)
 """Noise of the attitude and angular velocity relative to the scenario's (paper baseline)."""
 SLIDE_DISPLACEMENT_M = 100.0
@@ -263,6 +266,9 @@ def run_change_study(out, *, scenario="apophis-2029-goldstone", draws=200, seed=
     hours = (1.0, 4.0, 24.0) if quick else T_C_HOURS
     result = {"scenario": case.scenario.name, "map": detection_map(case, t_c_hours=hours,
                                                                    progress=progress)}
+    from .change_ramses import ramses_map
+    result["ramses"] = ramses_map(case, t_c_hours=(-3.0, 0.0, 1.0, 4.0) if quick else
+                                  T_C_HOURS_RAMSES, progress=progress)
     (out / "change.json").write_text(json.dumps(result, indent=1))  # the map, kept if MC fails
     result["monte_carlo"] = monte_carlo(case, draws_null=min(draws, 20) if quick else draws,
                                         draws_change=10 if quick else 50, seed=seed,

@@ -34,11 +34,22 @@ class ChangeBound:
 
     def change_covariance(self, k_att=1.0, k_omega=1.0) -> np.ndarray:
         """``(F^-1)[dN, dN]`` at noise scaled by ``k_att``, ``k_omega`` (inverted with its
-        columns scaled to unit diagonal: the raw ``F`` spans ~30 decades)."""
+        columns scaled to unit diagonal: the raw ``F`` spans ~30 decades). Infinite (with a
+        warning) when the scaled ``F``'s condition exceeds 1e13: a pseudo-inverse would give
+        the directions the data do not fix zero variance, not an infinite one (measured:
+        ground + Ramses before perigee, where the after arc is ~1e10 more informative than
+        the before arc; :mod:`flybyinv.studies.change_ramses` eliminates locally instead)."""
         F = self.information(k_att, k_omega)
         d = np.sqrt(np.diag(F))
         d[d == 0] = 1.0
-        return (np.linalg.pinv(F / np.outer(d, d), rcond=1e-13) / np.outer(d, d))[11:17, 11:17]
+        Fs = F / np.outer(d, d)
+        w = np.linalg.eigvalsh(0.5 * (Fs + Fs.T))
+        if not w[0] > 1e-13 * w[-1]:
+            warnings.warn(f"ChangeBound at t_c = {self.t_c:.0f} s: the information is singular "
+                          f"to double precision (condition {w[-1] / max(w[0], 1e-300):.2g}); "
+                          "the change's covariance is taken as infinite", stacklevel=2)
+            return np.full((6, 6), np.inf)
+        return (np.linalg.pinv(Fs, rcond=1e-13) / np.outer(d, d))[11:17, 11:17]
 
     def omnibus_threshold(self, g, *, p=P5_TWO_SIDED, power=0.9, n_times=1, k_att=1.0,
                           k_omega=1.0) -> float:
@@ -54,8 +65,10 @@ class ChangeBound:
     def directed_sigma(self, g, k_att=1.0, k_omega=1.0) -> float:
         """1-sigma of the amplitude ``a`` of a change ``dN = a g`` (``g`` (6,))."""
         g = np.asarray(g, dtype=float)
-        return 1.0 / math.sqrt(float(g @ np.linalg.solve(self.change_covariance(k_att, k_omega),
-                                                         g)))
+        C = self.change_covariance(k_att, k_omega)
+        if not np.all(np.isfinite(C)):
+            return math.inf
+        return 1.0 / math.sqrt(float(g @ np.linalg.solve(C, g)))
 
 
 def change_bound(win, *, gm, t_c, truth, delta=None, orbit, perturbations=None,
