@@ -320,10 +320,11 @@ def figure(result, out):
 
     from ..report.figures import save_figure
     fig, ax = plt.subplots(figsize=(6.5, 4))
-    for plan, style in zip(PLANS, ("o-", "s-", "^--")):
+    for plan, style, kw in zip(PLANS, ("o-", "s:", "^--"),
+                               ({"ms": 10, "mfc": "none", "lw": 3, "alpha": 0.6}, {}, {})):
         rr = [x for x in result["rows"] if x["plan"] == plan and x["testable"]]
         ax.semilogy([x["t_c_after_perigee_h"] for x in rr],
-                    [x["slide_mass_5sigma_kg"] for x in rr], style, label=plan)
+                    [x["slide_mass_5sigma_kg"] for x in rr], style, label=plan, **kw)
     ax.axvline(0.0, color="k", lw=0.5)
     ax.set_xlabel("t_c - perigee (h)")
     ax.set_ylabel(f"mass moved {result['slide_displacement_m']:.0f} m at 5 sigma (kg)")
