@@ -38,7 +38,7 @@ obs = merge_tracks(list(sim.tracks.values()))
 print(obs)                                    # observables, noise law, force model of the data
 est = invert_com_offset(obs, bounds=body, method="joint", truth=body)  # flies the data's model
 sigma = est.covariance.diagonal() ** 0.5
-print(f"joint offset fit on the passes ({est.meta['force_model']}) (m): error "
+print(f"joint offset fit on the passes ({est.force_model}) (m): error "
       + ", ".join(f"{e:+.2f} +- {s:.2f}" for e, s in zip(est.errors, sigma))
       + f"; status: {est.status}")
 

@@ -202,12 +202,12 @@ def test_linear_in_a_campaign_bounds_the_octupole_by_the_body(monkeypatch):
     from flybyinv.invert.common.moments3 import observable_basis
     draw._one_estimate(("lin", "inertia", "linear", {}), None, {**truth, "moments3": m3}, None)
     margin = 0.5 * 5.0 / 32.0 * 250.0
-    assert seen[0]["octupole_bound"] == pytest.approx(margin, rel=1e-15)
-    assert seen[1]["octupole_bound"] == 5.0
-    assert "octupole_bound" not in seen[2]
+    assert seen[0]["options"].octupole_bound == pytest.approx(margin, rel=1e-15)
+    assert seen[1]["options"].octupole_bound == 5.0
+    assert seen[2]["options"].octupole_bound is None
     own = np.linalg.norm(observable_basis().T @ m3)
     assert 0 < own < 12.0
-    assert seen[3]["octupole_bound"] == pytest.approx(own + margin, rel=1e-12)
+    assert seen[3]["options"].octupole_bound == pytest.approx(own + margin, rel=1e-12)
 
 
 def test_pool_initializer_limits_libraries_loaded_before_it():

@@ -25,19 +25,31 @@ import numpy as np
 
 from ..body import MassModel
 from ..body.mass_model import MassProperties
+from ..dynamics import Perturbations
 from ..errors import FlybyinvError
 from ..invert import ComOffsetEstimate, InertiaEstimate
 
 STORE_FORMAT = 1
 
 
+def _options_classes() -> tuple:
+    """The estimators' options classes (an estimate records its options object)."""
+    from ..invert import COM_METHODS, INERTIA_METHODS
+    from ..invert.registry import MEASURED_METHODS
+
+    return tuple(sorted({spec.options for reg in (INERTIA_METHODS, COM_METHODS, MEASURED_METHODS)
+                         for spec in reg.values()}, key=lambda c: c.__name__))
+
+
 def _allowed(extra=()):
     return {cls.__name__: cls for cls in (MassModel, MassProperties, InertiaEstimate,
-                                          ComOffsetEstimate, *extra)}
+                                          ComOffsetEstimate, Perturbations, *_options_classes(),
+                                          *extra)}
 
 
-ALLOWED = ("CaseResult", "MassModel", "MassProperties", "InertiaEstimate", "ComOffsetEstimate")
-"""The only classes a stored case may name."""
+ALLOWED = ("CaseResult", "MassModel", "MassProperties", "InertiaEstimate", "ComOffsetEstimate",
+           "Perturbations", *(cls.__name__ for cls in _options_classes()))
+"""The only classes a stored case may name (the estimators' options classes among them)."""
 
 
 class CaseStoreError(FlybyinvError, ValueError):

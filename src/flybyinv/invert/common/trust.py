@@ -3,7 +3,7 @@
 Shared status codes (the same number means the same thing for every estimator; each comes with
 an :class:`~flybyinv.errors.EstimateWarning` or its subclass
 :class:`~flybyinv.invert.common.adequacy.ModelErrorWarning`, and an entry in
-``meta['flags']``)::
+the estimate's ``flags``)::
 
     -4  at a search bound: the optimiser stopped within ``bound_tol`` of a bound of its box (the
         truth may lie outside; the message names the parameter and the bound)

@@ -54,7 +54,7 @@ noise part. A left-out octupole is absorbed into the ratios and cannot be tested
 
 Torque degree: ``moments3`` False (default), True or "auto" (fit the degree-3 moments, keep them
 when significant: :func:`flybyinv.invert.common.trust.fit_torque_degree`; not the default here,
-see the ``moments3`` option); ``meta['torque_degree']`` says which was used.
+see the ``moments3`` option); the estimate's ``torque_degree`` says which was used.
 """
 
 from __future__ import annotations
