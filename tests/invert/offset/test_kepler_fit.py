@@ -60,3 +60,55 @@ def test_paper_scale_reproduction(flyby_obs, flyby_body):
     assert np.max(np.abs(est_i.errors)) < 1e-5  # paper Table 3: < 1e-5; observed 7e-8
     assert np.max(np.abs(est_t.errors)) < 1e-5
     assert np.max(np.abs(est_c.errors)) < 1e-5  # paper: < 5e-6 m; observed 4e-7 m
+
+
+def _surrogate(o, box=BOX):
+    from flybyinv.invert.offset.kepler_fit import PolynomialKeplerFit
+    fit = KeplerFit(o.t, o.r_o, o.v_o, o.q, o.omega, S.GM)
+    return fit, PolynomialKeplerFit(fit, box)
+
+
+def test_compiled_surrogate_equals_its_numpy_form(scipy_far):
+    # chebyshev_cubic_cost against chebvander/einsum/BLAS on the same factor R: the two sum
+    # Y = R T(s) in different orders, nothing else, so |dY_r| <= 64 eps (|R| |T|)_r and
+    # |dJ| <= 2 sum_r |Y_r| |dY_r| (+ its square): a wrong index or recurrence is far outside
+    from flybyinv.invert.offset.kepler_fit import _basis
+    _fit, quad = _surrogate(S.with_noise(scipy_far, 2))
+    rng = np.random.default_rng(1)
+    X = np.vstack([rng.uniform(BOX[:, 0], BOX[:, 1], size=(200, 3)), BOX[:, 0], BOX[:, 1],
+                   S.COM + rng.normal(0, 1e-3, (20, 3))])
+    T = _basis((X - quad.centre) / quad.half)
+    Y = T @ quad.r_factor.T
+    dY = 64 * np.finfo(float).eps * (np.abs(T) @ np.abs(quad.r_factor).T)
+    bound = np.sum(2 * np.abs(Y) * dY + dY ** 2, axis=1)
+    assert np.all(np.abs(quad(X) - quad.reference(X)) <= bound)
+    assert np.all(np.abs(quad(X) - quad.reference(X)) <= 1e-12 * quad.reference(X) + 1e-12)
+
+
+def test_surrogate_factor_is_the_interpolants(scipy_far):
+    # the factor of R_F B^-T (no solve with 3n right-hand sides) against the definition: the
+    # QR of the coefficients B^-1 F; same |R T|^2 to rounding (observed 1e-13 relative)
+    from flybyinv.invert.offset.kepler_fit import GRID, _basis
+    fit, quad = _surrogate(S.with_noise(scipy_far, 2))
+    F = np.stack([fit.residuals(quad.centre + quad.half * g).ravel() for g in GRID])
+    R_def = np.linalg.qr(np.linalg.solve(_basis(GRID), F).T, mode="r")
+    X = np.random.default_rng(2).uniform(BOX[:, 0], BOX[:, 1], size=(100, 3))
+    Y = _basis((X - quad.centre) / quad.half) @ R_def.T
+    np.testing.assert_allclose(quad(X), np.einsum("ij,ij->i", Y, Y), rtol=1e-11)
+
+
+def test_attitude_noise_alone_keeps_the_surrogate(scipy_far):
+    # sigma_r = 0, attitude noise on (the paper's Fig. 12a attitude case): 1e-7 J at the
+    # minimum is below the exact J's own rounding, so the check used to fail on rounding alone
+    # and rerun the swarm on the exact objective; with the rounding term it keeps the
+    # surrogate, and the answer is the exact objective's to far below the scatter
+    from flybyinv.observe import NoiseModel
+    obs = S.with_noise(scipy_far, 3, NoiseModel(position=0.0, velocity=0.0, attitude=1e-4,
+                                                angular_velocity=0.0))
+    fast = invert_com_offset(obs, bounds=BOX, truth=S.COM, rng=4, max_iter=500)
+    slow = invert_com_offset(obs, bounds=BOX, truth=S.COM, rng=4, max_iter=500,
+                             objective="exact")
+    assert fast.meta["objective"].startswith("cubic surrogate")
+    assert fast.meta["surrogate_check_worst"] <= 1.0
+    scatter = np.max(np.abs(slow.errors))
+    assert np.max(np.abs(fast.x - slow.x)) < 0.01 * scatter, (fast.x - slow.x, scatter)

@@ -179,3 +179,58 @@ def kepler_fit_residuals(rho, dt, r_o, v_o, Rm, omega, chi_ref, chi_grad, gm):
     out = np.empty((dt.shape[0], 3))
     _residual_sum(rho, dt, r_o, v_o, Rm, omega, chi_ref, chi_grad, gm, out)
     return out
+
+
+@jit
+def kepler_fit_residual_matrix(P, dt, r_o, v_o, Rm, omega, chi_ref, chi_grad, gm):
+    """Residuals of every offset of ``P`` (m, 3) at once: ``out[j]`` is
+    :func:`kepler_fit_residuals` of ``P[j]`` raveled, shape (m, 3n) (one call, no per-offset
+    allocation; the surrogate's 64 interpolation nodes)."""
+    n = dt.shape[0]
+    out = np.empty((P.shape[0], 3 * n))
+    for j in range(P.shape[0]):
+        _residual_sum(P[j], dt, r_o, v_o, Rm, omega, chi_ref, chi_grad, gm,
+                      out[j].reshape((n, 3)))
+    return out
+
+
+@jit
+def chebyshev_cubic_cost(X, centre, half, M):
+    """``J = |M T(s)|^2`` for every row of ``X`` (m, 3): ``s = (x - centre) / half``, ``T(s)``
+    the 64 tensor-product Chebyshev polynomials ``T_a(s_1) T_b(s_2) T_c(s_3)`` (a, b, c <= 3,
+    index ``16 a + 4 b + c``), ``M`` (64, 64) upper triangular (row ``r`` sums columns ``k >= r``: the zeros below the diagonal are
+    skipped, which changes no bit). The surrogate of Eq. 16
+    (:class:`flybyinv.invert.offset.kepler_fit.PolynomialKeplerFit`): ``T_k`` by the
+    recurrence ``T_{k+1} = T_k (2 s) - T_{k-1}`` (as ``numpy.polynomial.chebyshev.chebvander``),
+    the product ``(T_a T_b) T_c`` (as ``einsum``); the matrix product is summed in index order,
+    not BLAS's blocked order, so the value differs from the numpy form by rounding only."""
+    m = X.shape[0]
+    J = np.empty(m)
+    V = np.empty((3, 4))
+    T = np.empty(64)
+    y = np.empty(64)
+    for p in range(m):
+        for i in range(3):
+            s = (X[p, i] - centre[i]) / half[i]
+            s2 = s + s
+            V[i, 0] = 1.0
+            V[i, 1] = s
+            V[i, 2] = V[i, 1] * s2 - V[i, 0]
+            V[i, 3] = V[i, 2] * s2 - V[i, 1]
+        for a in range(4):
+            for b in range(4):
+                ab = V[0, a] * V[1, b]
+                for c in range(4):
+                    T[16 * a + 4 * b + c] = ab * V[2, c]
+        # y_r = sum_{k >= r} M[r, k] T[k], k ascending for every r; the loop over r inside
+        # (independent sums) vectorises without reassociating any sum
+        y[:] = 0.0
+        for k in range(64):
+            tk = T[k]
+            for r in range(k + 1):
+                y[r] += M[r, k] * tk
+        total = 0.0
+        for r in range(64):
+            total += y[r] * y[r]
+        J[p] = total
+    return J

@@ -24,7 +24,8 @@ samples, instead of ``n`` Kepler solves. The surrogate is *checked* against the 
 (:class:`KeplerFit`, warm-started universal-variable Newton solves, kernel
 :mod:`flybyinv.core.invert.kepler_fit`) at 14 points of the box and at the PSO's answer; if
 ``|J_poly - J|`` exceeds ``1e-3 sigma_r^2 + 1e-7 J`` anywhere (:func:`surrogate_agrees`; a
-thousandth of a unit of chi-square near the minimum), the PSO is rerun on the exact
+thousandth of a unit of chi-square near the minimum; plus, for noisy data, the exact ``J``'s own
+rounding error, :data:`SURROGATE_ROUNDING`), the PSO is rerun on the exact
 objective (``meta['objective']`` says which one was minimised; the reported ``fitness`` is always
 the exact ``J``; ``history_f`` is the minimised objective's).
 """
@@ -36,8 +37,15 @@ import warnings
 from dataclasses import replace
 
 import numpy as np
+from scipy.linalg.lapack import dgeqrf
 
-from ...core.invert.kepler_fit import kepler_fit_cost, kepler_fit_residuals, universal_anomalies
+from ...core.invert.kepler_fit import (
+    chebyshev_cubic_cost,
+    kepler_fit_cost,
+    kepler_fit_residual_matrix,
+    kepler_fit_residuals,
+    universal_anomalies,
+)
 from ...core.kepler import kepler_propagate
 from ...core.rotation import quats_to_matrices
 from ...errors import ObservabilityWarning
@@ -124,8 +132,8 @@ SURROGATE_CHI2 = 1e-3
 SURROGATE_RTOL = 1e-7
 """... and to this fraction of ``J`` far from it (at the box corners ``J`` is ~1e3 times its
 minimum; the interpolant's error there is ~1e-9 of ``J``, measured in bench/bench_com_pso.py).
-Noise-free data (sigma_r = 0) have no statistical scale: the check then fails and the exact
-objective is used."""
+Noise-free data (every sigma zero) have no statistical scale: the check at the answer then
+fails and the exact objective is used."""
 
 
 NODES = np.cos(np.pi * (2 * np.arange(4) + 1) / 8.0)
@@ -138,10 +146,24 @@ def _basis(S) -> np.ndarray:
     return np.einsum("ma,mb,mc->mabc", *V).reshape(S.shape[0], 64)
 
 
+GRID = np.stack(np.meshgrid(NODES, NODES, NODES, indexing="ij"), axis=-1).reshape(-1, 3)
+"""The 64 interpolation nodes on [-1, 1]^3."""
+
+_BASIS_INV_T = np.ascontiguousarray(np.linalg.inv(_basis(GRID)).T)
+"""``B^-T`` of the nodes' basis matrix ``B = _basis(GRID)`` (a constant, condition ~8)."""
+
+
 class PolynomialKeplerFit:
     """Eq. 16 with each sample's residual replaced by its tensor-product cubic interpolant in
     ``rho`` over ``bounds`` (module docstring). ``fit(X (m, 3)) -> J (m,)`` in m^2, like
     :class:`KeplerFit`.
+
+    Set-up (issue 23): the residuals ``F`` (64, 3n) at the nodes in one compiled call, the
+    triangular factor ``R_F`` of ``F^T`` (LAPACK ``dgeqrf`` in place), then ``R`` = the factor
+    of the 64x64 ``R_F B^-T``: the coefficients are ``B^-1 F``, so ``coef^T = Q_F (R_F B^-T)``
+    and ``|coef^T T(s)| = |R T(s)|`` without forming ``B^-1 F`` (a solve with 3n right-hand
+    sides) or factoring it (the same ``R`` up to row signs and rounding). Evaluation: one
+    compiled loop (:func:`~flybyinv.core.invert.kepler_fit.chebyshev_cubic_cost`).
 
     Parameters
     ----------
@@ -155,23 +177,50 @@ class PolynomialKeplerFit:
         b = np.asarray(bounds, dtype=float)
         self.centre = 0.5 * (b[:, 0] + b[:, 1])
         self.half = 0.5 * (b[:, 1] - b[:, 0])
-        grid = np.stack(np.meshgrid(NODES, NODES, NODES, indexing="ij"), axis=-1).reshape(-1, 3)
-        F = np.stack([exact.residuals(self.centre + self.half * g).ravel() for g in grid])
-        coef = np.linalg.solve(_basis(grid), F)            # (64, 3n) Chebyshev coefficients
-        self.r_factor = np.linalg.qr(coef.T, mode="r")     # J = |R T(s)|^2
+        P = np.ascontiguousarray(self.centre + self.half * GRID)
+        F = kepler_fit_residual_matrix(P, *exact._args())          # (64, 3n), C order
+        qr, _tau, _work, info = dgeqrf(F.T, overwrite_a=1)          # F^T is Fortran order
+        if info != 0:  # pragma: no cover - LAPACK argument error
+            raise np.linalg.LinAlgError(f"dgeqrf failed (info {info})")
+        r_f = np.triu(qr[:64])
+        self.r_factor = np.ascontiguousarray(np.linalg.qr(r_f @ _BASIS_INV_T, mode="r"))
         self.n_samples = F.shape[1] // 3
 
     def __call__(self, X) -> np.ndarray:
+        X = np.ascontiguousarray(np.atleast_2d(X), dtype=np.float64)
+        return chebyshev_cubic_cost(X, self.centre, self.half, self.r_factor)
+
+    def reference(self, X) -> np.ndarray:
+        """The same ``|R T(s)|^2`` in numpy (``chebvander``, ``einsum``, BLAS), for the tests."""
         S = (np.atleast_2d(np.asarray(X, dtype=float)) - self.centre) / self.half
         Y = _basis(S) @ self.r_factor.T
         return np.einsum("ij,ij->i", Y, Y)
 
 
-def surrogate_agrees(exact, quad, points, sigma_r) -> tuple[bool, float]:
+SURROGATE_ROUNDING = 64.0
+"""The exact Eq. 16 has a rounding error of its own: each residual component is a difference
+of ~|r_o| (3e8 m) quantities, exact to a few ``eps |r_o|`` (~1e-7 m), so ``J = sum e^2`` is
+exact to ~``2 eps |r_o| sqrt(J)`` times a few and jumps by that much between offsets 1e-6 m
+apart, where the interpolant is smooth (measured on the paper-section-3.3 draws with
+``sigma_r = 0``: the exact ``J`` scatters by up to 18 ``eps |r_o| sqrt(J)`` around the PSO's
+answer and the surrogate differs from it by up to 10; docs/campaigns.md). A difference below
+``SURROGATE_ROUNDING eps max|r_o| sqrt(J)`` (m^2) cannot be told from that error, so it is
+added to the tolerance of :func:`surrogate_agrees` for noisy data. It decides only where
+``sigma_r`` is ~0 and ``J`` small (position noise off, attitude noise on: ``1e-7 J`` is then
+below the exact objective's own resolution and the check failed on rounding alone, rerunning
+the swarm on the exact objective, ~30x the cost, for an answer that differs by ~1e-6 of its
+scatter)."""
+
+
+def surrogate_agrees(exact, quad, points, sigma_r, rounding=True) -> tuple[bool, float]:
     """``(ok, worst |J_poly - J| / tolerance)`` at ``points`` (m, 3), tolerance
-    ``SURROGATE_CHI2 sigma_r^2 + SURROGATE_RTOL J`` (m^2)."""
+    ``SURROGATE_CHI2 sigma_r^2 + SURROGATE_RTOL J`` (m^2), plus the exact objective's rounding
+    ``SURROGATE_ROUNDING eps max|r_o| sqrt(J)`` when ``rounding`` (noisy data)."""
     je, jq = exact(points), quad(points)
     tol = SURROGATE_CHI2 * sigma_r ** 2 + SURROGATE_RTOL * je
+    if rounding:
+        scale = np.finfo(float).eps * float(np.max(np.abs(exact.r_o)))
+        tol = tol + SURROGATE_ROUNDING * scale * np.sqrt(np.maximum(je, 0.0))
     with np.errstate(divide="ignore", invalid="ignore"):
         worst = float(np.max(np.where(tol > 0, np.abs(jq - je) / tol, np.inf)))
     return worst <= 1.0, worst
@@ -212,13 +261,16 @@ def paper_pso(win, *, gm, bounds, inertia=None, truth=None, gen, seed, std_max_f
     sig_r = float(np.sqrt(np.mean(np.asarray(win.sigma_r) ** 2)))
     check_gen = np.random.default_rng(0)  # fixed check points: the swarm's stream is untouched
     used, worst = "exact", None
+    noisy = any(np.nansum(getattr(win, s)) for s in  # as the front end's noise-free test
+                ("sigma_r", "sigma_v", "sigma_att", "sigma_omega"))
     if objective == "auto":
         quad = PolynomialKeplerFit(fit, bounds)
-        ok, worst = surrogate_agrees(fit, quad, _check_points(bounds, check_gen), sig_r)
+        ok, worst = surrogate_agrees(fit, quad, _check_points(bounds, check_gen), sig_r,
+                                     rounding=noisy)
         if ok:
             gen_state = gen.bit_generator.state
             res = pso_minimize(quad, bounds, rng=gen, **settings)
-            ok, w2 = surrogate_agrees(fit, quad, res.x[None], sig_r)
+            ok, w2 = surrogate_agrees(fit, quad, res.x[None], sig_r, rounding=noisy)
             worst = max(worst, w2)
             if ok:
                 used = "cubic surrogate of Eq. 16 (checked)"
