@@ -348,3 +348,31 @@ def test_triangular_3x3_solves_match_lapack():
     ref_u = np.linalg.solve(np.swapaxes(L, 1, 2), B)
     np.testing.assert_allclose(_lower_solve3(L, B), ref_l, rtol=1e-12, atol=1e-12 * np.abs(ref_l).max())
     np.testing.assert_allclose(_upper_solve3(L, B), ref_u, rtol=1e-12, atol=1e-12 * np.abs(ref_u).max())
+
+
+def test_stacked_3x3_kernels_match_numpy():
+    """The compiled stacked products of the closed form (issue 23) against numpy's: each entry
+    is a sum of three products, so they agree to a few ulps of the sum of |terms| (a wrong index
+    or a transposed factor is O(1) off); the weighted solve's 2-D forms of G and the residuals
+    give numpy's own values."""
+    from flybyinv.core.invert.euler_noise import congruence3, matmul3
+    from flybyinv.invert.common.wls import gyro_jacobian, skew, weighted_solve
+    rng = np.random.default_rng(4)
+    A, B = rng.standard_normal((2, 400, 3, 3))
+    var = rng.random((400, 3))
+    eps = np.finfo(float).eps
+    np.testing.assert_array_less(np.abs(matmul3(A, B) - A @ B), 4 * eps * (np.abs(A) @ np.abs(B)))
+    ref = (A * var[:, None, :]) @ np.swapaxes(A, 1, 2)
+    bound = 4 * eps * ((np.abs(A) * var[:, None, :]) @ np.swapaxes(np.abs(A), 1, 2))
+    np.testing.assert_array_less(np.abs(congruence3(A, var) - ref), bound)
+    Ihat, w = rng.standard_normal((3, 3)), rng.standard_normal((400, 3))
+    np.testing.assert_array_equal(gyro_jacobian(Ihat, w), -skew(w @ Ihat.T) + skew(w) @ Ihat)
+    # weighted_solve: the 2-D products are the stacked ones, value for value
+    Aq = rng.standard_normal((400, 3, 6))
+    M = rng.standard_normal((400, 3, 3))
+    L = np.linalg.cholesky(M @ np.swapaxes(M, 1, 2) + 0.5 * np.eye(3))
+    x, Hinv, G, white, *_ = weighted_solve(Aq, L=L)
+    from flybyinv.invert.common.wls import _lower_solve3, _upper_solve3
+    Aw = _lower_solve3(L, Aq)
+    np.testing.assert_allclose(white, Aw[:, :, 1:] @ x + Aw[:, :, 0], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(G, _upper_solve3(L, Aw[:, :, 1:] @ Hinv), rtol=0, atol=1e-13)

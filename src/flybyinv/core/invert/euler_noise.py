@@ -86,6 +86,31 @@ def maccullagh_torque_gradient(r_b, Ihat, gm):
 
 
 @jit
+def matmul3(A, B):
+    """``A_k B_k`` (n, 3, 3) of (n, 3, 3) stacks; numpy's stacked ``A @ B`` runs one small
+    product per sample (~1 ms at n = 8001 against ~0.1 ms here; the sums differ by rounding)."""
+    n = A.shape[0]
+    C = np.empty((n, 3, 3))
+    for k in range(n):
+        for i in range(3):
+            a0, a1, a2 = A[k, i, 0], A[k, i, 1], A[k, i, 2]
+            for j in range(3):
+                C[k, i, j] = a0 * B[k, 0, j] + a1 * B[k, 1, j] + a2 * B[k, 2, j]
+    return C
+
+
+@jit
+def congruence3(M, var):
+    """``M_k diag(var_k) M_k^T`` (n, 3, 3) for (n, 3, 3) maps and (n, 3) variances (symmetric
+    by construction)."""
+    n = M.shape[0]
+    C = np.zeros((n, 3, 3))
+    for k in range(n):
+        _add_congruence(C[k], M[k], var[k])
+    return C
+
+
+@jit
 def _add_congruence(out, M, var):
     """``out += M diag(var) M^T`` (3×3)."""
     for i in range(3):

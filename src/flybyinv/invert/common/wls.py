@@ -96,7 +96,10 @@ def weighted_solve(A, C=None, *, L=None, gain=True):
     Aw = whiten_rows(L, A)  # L^-1 A  (whitening)
     P1 = A.shape[2] - 1
     flat = Aw.reshape(-1, P1 + 1)
-    scale = np.linalg.norm(flat[:, 1:], axis=0)
+    # column norms, G and the residuals as single 2-D products over the 3m rows (a stacked
+    # (m, 3, P) @ (P, P) runs m small products, a norm along axis 0 makes a squared copy):
+    # ~2.5 ms of a solve's ~7 on the paper window, identical values measured (issue 23)
+    scale = np.sqrt(np.einsum("ij,ij->j", flat[:, 1:], flat[:, 1:]))
     scale[scale == 0] = 1.0
     # QR of [B/scale | a] first (rows >> columns, by blocks), then the SVD of the small triangle
     M = np.empty_like(flat)
@@ -111,9 +114,9 @@ def weighted_solve(A, C=None, *, L=None, gain=True):
     x = xs / scale
     Hinv = ((Vt.T * inv_s ** 2) @ Vt) / np.outer(scale, scale)
     # G_k = W_k B_k H^-1 = L_k^-T (L_k^-1 B_k) H^-1
-    Bw = Aw[:, :, 1:]
-    G = unwhiten_rows(L, np.ascontiguousarray(Bw @ Hinv)) if gain else None
-    white = (Bw @ x + Aw[:, :, 0])
+    Bw = flat[:, 1:]
+    G = unwhiten_rows(L, (Bw @ Hinv).reshape(A.shape[0], 3, P1)) if gain else None
+    white = (Bw @ x).reshape(A.shape[0], 3) + Aw[:, :, 0]
     chi2 = float(np.sum(white ** 2))
     sv = s / s[0] if s.size and s[0] > 0 else s
     return x, Hinv, G, white, sv, chi2, bool(np.any(s <= tiny))
@@ -179,7 +182,10 @@ def geometry(win, c):
 
 def gyro_jacobian(Ihat, w):
     """``d(omega × Ihat omega)/d omega = -[Ihat omega]× + [omega]× Ihat`` (n, 3, 3)."""
-    return -skew(w @ Ihat.T) + skew(w) @ Ihat
+    n = w.shape[0]
+    # [omega]× Ihat as one (3n, 3) @ (3, 3) product: the stacked broadcast runs n small ones
+    # (same values, ~8x the time)
+    return -skew(w @ Ihat.T) + (skew(w).reshape(3 * n, 3) @ Ihat).reshape(n, 3, 3)
 
 
 def validate_common(options, truth):

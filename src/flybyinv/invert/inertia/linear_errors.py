@@ -17,6 +17,7 @@ from scipy import stats
 from ...body.mass_model import RATIO_NAMES
 from ...core.invert.attitude_batch import T2_FROM_INERTIA
 from ...core.invert.euler_noise import (
+    congruence3,
     eiv_gradient,
     sandwich_maps,
     torque_gradient_of_columns,
@@ -196,8 +197,10 @@ _T2_RATIO_COLUMNS = np.ascontiguousarray(T2_FROM_INERTIA[:, 1:6])
 
 
 def congruence(M, var):
-    """``M_k diag(var_k) M_k^T`` (n, 3, 3) for (n, 3, 3) maps and (n, 3) variances."""
-    return (M * var[:, None, :]) @ np.swapaxes(M, 1, 2)
+    """``M_k diag(var_k) M_k^T`` (n, 3, 3) for (n, 3, 3) maps and (n, 3) variances (compiled:
+    :func:`~flybyinv.core.invert.euler_noise.congruence3`)."""
+    return congruence3(np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(var,
+                                                                                  dtype=float))
 
 
 def weighted_gram(Y, var):

@@ -23,6 +23,7 @@ from ...core.invert.attitude_batch import torque_and_gradient
 from ...core.invert.euler import euler_design_matrix
 from ...core.invert.euler_noise import (
     maccullagh_torque_gradient,
+    matmul3,
     residual_cholesky,
     residual_noise_base,
 )
@@ -113,7 +114,8 @@ class StencilSolve:
             tau, Gt = torque_and_gradient(self.r_b, that_vector(x[:5], m10), self.degree,
                                           self.gm)
         Gam = gyro_jacobian(Ihat, self.win.omega)
-        Matt, Mr = Gt @ f.minus_skew_s, -Gt @ f.Rt
+        Gt = np.ascontiguousarray(Gt)
+        Matt, Mr = matmul3(Gt, f.minus_skew_s), -matmul3(Gt, f.Rt)  # stacked 3x3, compiled
         # second order in the attitude error (~ sigma_att^2 |tau|): the first-order torque error
         # has no component along one direction, which must not get an unbounded weight
         var_2 = (np.sum(f.var_a, axis=1) * np.linalg.norm(tau, axis=1)) ** 2
