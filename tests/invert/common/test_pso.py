@@ -123,3 +123,57 @@ def test_rotation_invariant_mode_beats_per_dimension_on_rotated_valley():
            for s in range(3)]
     assert max(part) < 1e-8
     assert min(dim) > 1e-6
+
+
+def _textbook_pso(fitness, bounds, n, max_iter, r_mode, rng, ftol=1e-12, patience=100,
+                  xtol=1e-12, w_start=0.8, w_end=0.4, c1=1.5, c2=1.5, v_max_frac=0.2):
+    """The loop as it read before issue 23 (Eqs. 17-18 with temporaries and np.clip)."""
+    b = np.asarray(bounds, float)
+    lb, ub = b[:, 0], b[:, 1]
+    width = ub - lb
+    gen = np.random.default_rng(rng)
+    X = lb + gen.random((n, lb.size)) * width
+    V = np.zeros_like(X)
+    v_max = v_max_frac * width
+    f = fitness(X)
+    P, fP = X.copy(), f.copy()
+    g = int(np.argmin(fP))
+    hist = [fP[g]]
+    r_shape = (n, 1) if r_mode == "particle" else (n, lb.size)
+    for k in range(1, max_iter + 1):
+        w = w_start + (w_end - w_start) * (k - 1) / max(1, max_iter - 1)
+        r1, r2 = gen.random(r_shape), gen.random(r_shape)
+        V = w * V + c1 * r1 * (P - X) + c2 * r2 * (P[g] - X)
+        np.clip(V, -v_max, v_max, out=V)
+        X = X + V
+        low, high = X < lb, X > ub
+        X = np.clip(X, lb, ub)
+        V[low | high] = 0.0
+        f = fitness(X)
+        better = f < fP
+        P[better], fP[better] = X[better], f[better]
+        g = int(np.argmin(fP))
+        hist.append(fP[g])
+        if ftol > 0 and k >= patience and hist[k - patience] - hist[k] <= ftol * abs(
+                hist[k - patience]):
+            return P[g], np.array(hist), 1
+        if xtol > 0 and np.max((X.max(axis=0) - X.min(axis=0)) / width) <= xtol:
+            return P[g], np.array(hist), 2
+    return P[g], np.array(hist), 3
+
+
+@pytest.mark.parametrize("r_mode", ["particle", "dimension"])
+@pytest.mark.parametrize("stop", ["ftol", "xtol", "max_iter"])
+def test_in_place_loop_is_the_textbook_loop_bit_for_bit(r_mode, stop):
+    # issue 23 rewrote the loop in place; the swarm must be the same (same seed -> same answer,
+    # bit for bit): a minimum near a wall (particles hit it), each stopping rule in turn
+    def fit(X):
+        return np.sum((X - np.array([0.95, -0.3, 0.2])) ** 2 * np.array([1.0, 30.0, 3.0]), axis=1)
+    box = [[-1.0, 1.0]] * 3
+    kw = {"ftol": {"ftol": 1e-8, "xtol": 0.0}, "xtol": {"ftol": 0.0, "xtol": 1e-6},
+          "max_iter": {"ftol": 0.0, "xtol": 0.0}}[stop]
+    res = pso_minimize(fit, box, n_particles=20, max_iter=1000, r_mode=r_mode, rng=7, **kw)
+    x, hist, status = _textbook_pso(fit, box, 20, 1000, r_mode, 7, **kw)
+    assert res.status == status == {"ftol": 1, "xtol": 2, "max_iter": 3}[stop]
+    np.testing.assert_array_equal(res.x, x)
+    np.testing.assert_array_equal(res.history_f, hist)

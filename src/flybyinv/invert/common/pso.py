@@ -196,19 +196,36 @@ def pso_minimize(fitness, bounds, *, n_particles: int = 50, max_iter: int = 2000
     hist_f = np.empty(max_iter + 1)
     hist_x[0], hist_f[0] = P[g], fP[g]
     status, nit = 3, max_iter
+    # The loop's numpy calls are written in place (issue 23: the per-iteration cost around a
+    # cheap fitness was ~0.1 ms, most of it temporaries and `np.clip`'s wrapper); every element
+    # sees the same operations in the same order as the textbook form in the comments, so the
+    # swarm is the same bit for bit (tests/invert/common/test_pso.py).
+    neg_v_max = -v_max
+    xtol_abs = xtol * width
+    T = np.empty_like(X)
     for k in range(1, max_iter + 1):
         w = w_start + (w_end - w_start) * (k - 1) / max(1, max_iter - 1)
         r1 = gen.random(r_shape)
         r2 = gen.random(r_shape)
-        V = w * V + c1 * r1 * (P - X) + c2 * r2 * (P[g] - X)  # Eq. 17
-        np.clip(V, -v_max, v_max, out=V)
+        # V = w * V + c1 * r1 * (P - X) + c2 * r2 * (P[g] - X)  (Eq. 17)
+        V *= w
+        np.subtract(P, X, out=T)
+        T *= c1 * r1
+        V += T
+        np.subtract(P[g], X, out=T)
+        T *= c2 * r2
+        V += T
+        np.maximum(V, neg_v_max, out=V)  # np.clip(V, -v_max, v_max)
+        np.minimum(V, v_max, out=V)
         X = X + V  # Eq. 18
-        low, high = X < lb, X > ub
-        X = np.clip(X, lb, ub)
-        V[low | high] = 0.0  # a particle that hits a wall stops in that dimension
+        hit = (X < lb) | (X > ub)
+        np.maximum(X, lb, out=X)  # np.clip(X, lb, ub)
+        np.minimum(X, ub, out=X)
+        np.copyto(V, 0.0, where=hit)  # a particle that hits a wall stops in that dimension
         f = _evaluate(fitness, X)
         better = f < fP
-        P[better], fP[better] = X[better], f[better]
+        np.copyto(P, X, where=better[:, None])
+        np.copyto(fP, f, where=better)
         g = int(np.argmin(fP))
         hist_x[k], hist_f[k] = P[g], fP[g]
         if ftol > 0 and k >= patience:
@@ -216,7 +233,10 @@ def pso_minimize(fitness, bounds, *, n_particles: int = 50, max_iter: int = 2000
             if f_old - hist_f[k] <= ftol * abs(f_old):
                 status, nit = 1, k
                 break
-        if xtol > 0 and np.max((X.max(axis=0) - X.min(axis=0)) / width) <= xtol:
+        # swarm diameter: two particles' spread bounds it from below, so this cheap first
+        # test (with a factor 2 for rounding) never rejects a swarm the full test accepts
+        if xtol > 0 and np.all(np.abs(X[0] - X[-1]) <= 2.0 * xtol_abs) \
+                and np.max((X.max(axis=0) - X.min(axis=0)) / width) <= xtol:
             status, nit = 2, k
             break
     return PSOResult(x=hist_x[nit].copy(), fun=float(hist_f[nit]), nit=nit,
