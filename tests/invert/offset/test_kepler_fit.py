@@ -112,3 +112,20 @@ def test_attitude_noise_alone_keeps_the_surrogate(scipy_far):
     assert fast.meta["surrogate_check_worst"] <= 1.0
     scatter = np.max(np.abs(slow.errors))
     assert np.max(np.abs(fast.x - slow.x)) < 0.01 * scatter, (fast.x - slow.x, scatter)
+
+
+def test_surrogate_of_a_window_shorter_than_its_64_coefficients(scipy_far):
+    # 15 samples = 45 residual components < 64 coefficients: the factor has 45 rows, padded
+    # with zero rows; the surrogate is still the interpolant (the compiled loop never reads
+    # past the factor)
+    from flybyinv.invert.offset.kepler_fit import GRID, PolynomialKeplerFit, _basis
+    o = S.with_noise(scipy_far, 2)
+    sl = slice(0, 15)
+    fit = KeplerFit(o.t[sl], o.r_o[sl], o.v_o[sl], o.q[sl], o.omega[sl], S.GM)
+    quad = PolynomialKeplerFit(fit, BOX)
+    assert quad.r_factor.shape == (64, 64)
+    F = np.stack([fit.residuals(quad.centre + quad.half * g).ravel() for g in GRID])
+    coef = np.linalg.solve(_basis(GRID), F)
+    X = np.random.default_rng(3).uniform(BOX[:, 0], BOX[:, 1], size=(50, 3))
+    direct = np.sum((_basis((X - quad.centre) / quad.half) @ coef) ** 2, axis=1)
+    np.testing.assert_allclose(quad(X), direct, rtol=1e-10)

@@ -227,10 +227,10 @@ def chebyshev_cubic_cost(X, centre, half, M):
         y[:] = 0.0
         for k in range(64):
             tk = T[k]
-            for r in range(k + 1):
+            for r in range(min(k + 1, M.shape[0])):
                 y[r] += M[r, k] * tk
         total = 0.0
-        for r in range(64):
+        for r in range(min(64, M.shape[0])):
             total += y[r] * y[r]
         J[p] = total
     return J

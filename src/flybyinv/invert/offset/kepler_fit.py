@@ -183,7 +183,9 @@ class PolynomialKeplerFit:
         if info != 0:  # pragma: no cover - LAPACK argument error
             raise np.linalg.LinAlgError(f"dgeqrf failed (info {info})")
         r_f = np.triu(qr[:64])
-        self.r_factor = np.ascontiguousarray(np.linalg.qr(r_f @ _BASIS_INV_T, mode="r"))
+        R = np.linalg.qr(r_f @ _BASIS_INV_T, mode="r")
+        # fewer than 64 residual components (a window of < 22 samples): zero rows, no change
+        self.r_factor = np.ascontiguousarray(np.vstack([R, np.zeros((64 - R.shape[0], 64))]))
         self.n_samples = F.shape[1] // 3
 
     def __call__(self, X) -> np.ndarray:
