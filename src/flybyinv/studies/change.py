@@ -38,6 +38,7 @@ from ..dynamics import DOP853, MassMomentGravity
 from ..dynamics.mass_change import MassChange, propagate_with_change, reference_shift
 from ..invert.common.wls import skew
 from ..invert.inertia.change import CHANGE_NAMES, P5_TWO_SIDED, fit_change
+from ..invert.inertia.change_bayes import PRIOR_SIGMA, PRIOR_SIGMAS
 from ..invert.inertia.change_bound import change_bound
 from ..invert.orbit import orbit_stm
 from ..scenarios import load_scenario, simulate
@@ -47,6 +48,9 @@ from ..scenarios.simulate import initial_state, observe_tracking, perturbations_
 T_C_HOURS = (1.0, 1.5, 2.0, 3.0, 4.0, 8.0, 16.0, 24.0)
 """Times of the change after perigee (h) on the map (the first Goldstone pass starts 0.5 h
 after perigee: no data before perigee, so an earlier change has no 'before')."""
+T_C_HOURS_RAMSES = (-6.0, -3.0, -1.0, 0.0, 1.0, 2.0, 4.0, 8.0, 16.0, 24.0)
+"""The ground + Ramses map's times (:mod:`.change_ramses`): Ramses sees the body before
+perigee, so a change at or before it is testable there."""
 NOISE_FACTORS = (0.1, 1.0, 10.0, 100.0, 1000.0)
 """Noise of the attitude and angular velocity relative to the scenario's (paper baseline)."""
 SLIDE_DISPLACEMENT_M = 100.0
@@ -200,7 +204,7 @@ def monte_carlo(case, *, t_c_hours=1.0, draws_null=200, draws_change=50, seed=20
     out = {"t_c_s": t_c, "t_c_after_perigee_h": t_c_hours, "slide_mass_kg": m5, "seed": seed}
     ss = np.random.SeedSequence(seed)
     for label, n in (("null", draws_null), ("slide", draws_change)):
-        lr, z, t0 = [], [], time.perf_counter()
+        lr, z, lnb, t0 = [], [], [], time.perf_counter()
         for i, child in enumerate(ss.spawn(n)):
             rng = np.random.default_rng(child)
             with warnings.catch_warnings():
@@ -211,12 +215,15 @@ def monte_carlo(case, *, t_c_hours=1.0, draws_null=200, draws_change=50, seed=20
                                perturbations=case.pert, start=case.x11[6:11])
             lr.append(f.lr)
             z.append(f.directed(g)["z"])
+            lnb.append([f.bayes_factor(tau)["ln_B10"] for tau in PRIOR_SIGMAS])
             if progress and (i + 1) % 10 == 0:
                 print(f"  {label}: {i + 1}/{n} draws ({time.perf_counter() - t0:.0f} s)",
                       flush=True)
         lr, z = np.array(lr), np.array(z)
+        lnb = np.array(lnb)
         rec = {"draws": n, "lr": lr.tolist(), "z": z.tolist(), "lr_mean": float(lr.mean()),
-               "z_mean": float(z.mean()), "z_std": float(z.std(ddof=1))}
+               "z_mean": float(z.mean()), "z_std": float(z.std(ddof=1)),
+               "bayes_factor": _bayes_summary(lnb)}
         if label == "null":
             rec["false_alarm"] = {}
             for alpha in (0.1, 0.05, 0.01):
@@ -231,6 +238,23 @@ def monte_carlo(case, *, t_c_hours=1.0, draws_null=200, draws_change=50, seed=20
     return out
 
 
+def _bayes_summary(lnb):
+    """Per prior width ``tau``: the draws' ``ln B10`` ("change" over "no change"; Laplace =
+    Savage–Dickey, :mod:`flybyinv.invert.inertia.change_bayes`), median, and the fractions
+    with ``B10 > 1`` and ``B10 > 100`` (Jeffreys' "decisive") with their binomial sigma."""
+    n = lnb.shape[0]
+    out = {"prior_sigmas": list(PRIOR_SIGMAS), "default_prior_sigma": PRIOR_SIGMA,
+           "ln_B10": lnb.tolist(), "by_prior": {}}
+    for j, tau in enumerate(PRIOR_SIGMAS):
+        col = lnb[:, j]
+        rec = {"median_ln_B10": float(np.median(col))}
+        for label, cut in (("B10_gt_1", 0.0), ("B10_gt_100", math.log(100.0))):
+            p = float(np.mean(col > cut))
+            rec[label] = {"fraction": p, "sigma": math.sqrt(max(p * (1 - p), 1.0 / n) / n)}
+        out["by_prior"][f"{tau:g}"] = rec
+    return out
+
+
 def run_change_study(out, *, scenario="apophis-2029-goldstone", draws=200, seed=2029,
                      quick=False, progress=True) -> dict:
     """The map and the Monte Carlo, written to ``change.json`` (the report:
@@ -242,6 +266,9 @@ def run_change_study(out, *, scenario="apophis-2029-goldstone", draws=200, seed=
     hours = (1.0, 4.0, 24.0) if quick else T_C_HOURS
     result = {"scenario": case.scenario.name, "map": detection_map(case, t_c_hours=hours,
                                                                    progress=progress)}
+    from .change_ramses import ramses_map
+    result["ramses"] = ramses_map(case, t_c_hours=(-3.0, 0.0, 1.0, 4.0) if quick else
+                                  T_C_HOURS_RAMSES, progress=progress)
     (out / "change.json").write_text(json.dumps(result, indent=1))  # the map, kept if MC fails
     result["monte_carlo"] = monte_carlo(case, draws_null=min(draws, 20) if quick else draws,
                                         draws_change=10 if quick else 50, seed=seed,
