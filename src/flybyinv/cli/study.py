@@ -6,7 +6,7 @@ from __future__ import annotations
 def run_change(args) -> int:
     """``flybyinv study change``: the detection map of a change in the mass distribution."""
     from ..report.change import write_change_report
-    from ..studies.change import run_change_study
+    from ..studies.change_study import run_change_study
 
     r = run_change_study(args.out, draws=200 if args.draws is None else args.draws,
                          seed=args.seed, quick=args.quick, progress=not args.quiet)

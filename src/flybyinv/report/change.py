@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..studies.change_ramses import PLANS
 from .figures import save_figure
 
 
@@ -104,8 +105,63 @@ def write_change_report(result, out) -> None:
     out = Path(out)
     text = markdown(result)
     if "ramses" in result:
-        from ..studies import change_ramses
-        text += "\n" + change_ramses.markdown(result["ramses"])
-        change_ramses.figure(result["ramses"], out)
+        text += "\n" + ramses_markdown(result["ramses"])
+        ramses_figure(result["ramses"], out)
     (out / "change.md").write_text(text)
     figures(result, out)
+
+
+# ---- the ground + Ramses map (flybyinv.studies.change_ramses)
+
+def _mass(x):
+    return "untestable" if x is None else f"{x:.3g}"
+
+
+def ramses_markdown(result) -> str:
+    """The ground + Ramses map as Markdown."""
+    r = result
+    ra = r["ramses"]
+    lines = ["## Ground + Ramses", "", r["assumptions"], "",
+             (f"Ramses: {ra['images']} images on [{ra['first_s']:.0f}, {ra['last_s']:.0f}] s "
+              f"(perigee at {r['t_perigee_s']:.0f} s), median {ra['landmarks_per_image_median']:.0f}"
+              f" landmarks an image; attitude 1-sigma of one image {ra['attitude_sigma_per_image_rad_median']:.2g}"
+              f" rad (worst axis, median; best axis {ra['attitude_sigma_per_image_best_axis_rad_median']:.2g} rad)."),
+             "", (f"Slide mass (kg) moved {r['slide_displacement_m']:.0f} m at 5 sigma: directed "
+                  "(known geometry) / omnibus (unknown change, 6-dof LR at p = 5.7e-7, 90 % "
+                  "power); 'untestable': fewer than 2 samples on one side of t_c."), "",
+             "| t_c - perigee (h) | " + " | ".join(PLANS) + " |",
+             "|---|" + "---|" * len(PLANS)]
+    by = {}
+    for x in r["rows"]:
+        by.setdefault(x["t_c_after_perigee_h"], {})[x["plan"]] = x
+    for h, d in by.items():
+        cells = [f"{_mass(d[p]['slide_mass_5sigma_kg'])} / {_mass(d[p]['slide_mass_omnibus_kg'])}"
+                 if d[p]["testable"] else "untestable" for p in PLANS]
+        lines.append(f"| {h:+g} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def ramses_figure(result, out):
+    """``change_map_ramses.png/.pdf``: directed 5-sigma slide mass against ``t_c``."""
+    from pathlib import Path
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for plan, style, kw in zip(PLANS, ("o-", "s:", "^--"),
+                               ({"ms": 10, "mfc": "none", "lw": 3, "alpha": 0.6}, {}, {})):
+        rr = [x for x in result["rows"] if x["plan"] == plan and x["testable"]]
+        ax.semilogy([x["t_c_after_perigee_h"] for x in rr],
+                    [x["slide_mass_5sigma_kg"] for x in rr], style, label=plan, **kw)
+    ax.axvline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("t_c - perigee (h)")
+    ax.set_ylabel(f"mass moved {result['slide_displacement_m']:.0f} m at 5 sigma (kg)")
+    ax.set_title("smallest detectable slide (directed, Cramér–Rao)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    paths = save_figure(fig, Path(out) / "change_map_ramses")
+    plt.close(fig)
+    return paths

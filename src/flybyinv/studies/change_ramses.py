@@ -32,6 +32,7 @@ import numpy as np
 from ..invert.attitude import AttitudeArc
 from ..invert.inertia.change import CHANGE_NAMES, P5_TWO_SIDED, ChangeProblem, split_times
 from ..invert.orbit_perturbed import perturbations_from
+from .change import T_C_HOURS_RAMSES, slide_direction, slide_geometry
 
 PLANS = ("ground", "ground + Ramses", "Ramses")
 
@@ -238,7 +239,6 @@ def ramses_map(case, *, t_c_hours=None, progress=True) -> dict:
     """The map for the ground plan, ground + Ramses and Ramses alone (module docstring) at the
     plans' stated noise: per ``t_c`` the 5-sigma ``dI/Ixx`` per component and the slide mass
     (directed 5 sigma; omnibus: 6-dof LR at p = 5.7e-7, 90 % power)."""
-    from .change import T_C_HOURS_RAMSES, slide_direction, slide_geometry
     t_c_hours = T_C_HOURS_RAMSES if t_c_hours is None else t_c_hours
     body = case.body
     start, d = slide_geometry(body, case.scenario.body["semi_axes"])
@@ -280,81 +280,3 @@ def ramses_map(case, *, t_c_hours=None, progress=True) -> dict:
                        1.0 / np.sqrt(eig[:, 2])))},
         "slide_displacement_m": float(np.linalg.norm(d)),
         "t_perigee_s": case.t_perigee, "rows": rows}
-
-
-def _mass(x):
-    return "untestable" if x is None else f"{x:.3g}"
-
-
-def markdown(result) -> str:
-    """The ground + Ramses map as Markdown."""
-    r = result
-    ra = r["ramses"]
-    lines = ["## Ground + Ramses", "", r["assumptions"], "",
-             (f"Ramses: {ra['images']} images on [{ra['first_s']:.0f}, {ra['last_s']:.0f}] s "
-              f"(perigee at {r['t_perigee_s']:.0f} s), median {ra['landmarks_per_image_median']:.0f}"
-              f" landmarks an image; attitude 1-sigma of one image {ra['attitude_sigma_per_image_rad_median']:.2g}"
-              f" rad (worst axis, median; best axis {ra['attitude_sigma_per_image_best_axis_rad_median']:.2g} rad)."),
-             "", (f"Slide mass (kg) moved {r['slide_displacement_m']:.0f} m at 5 sigma: directed "
-                  "(known geometry) / omnibus (unknown change, 6-dof LR at p = 5.7e-7, 90 % "
-                  "power); 'untestable': fewer than 2 samples on one side of t_c."), "",
-             "| t_c - perigee (h) | " + " | ".join(PLANS) + " |",
-             "|---|" + "---|" * len(PLANS)]
-    by = {}
-    for x in r["rows"]:
-        by.setdefault(x["t_c_after_perigee_h"], {})[x["plan"]] = x
-    for h, d in by.items():
-        cells = [f"{_mass(d[p]['slide_mass_5sigma_kg'])} / {_mass(d[p]['slide_mass_omnibus_kg'])}"
-                 if d[p]["testable"] else "untestable" for p in PLANS]
-        lines.append(f"| {h:+g} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
-
-
-def figure(result, out):
-    """``change_map_ramses.png/.pdf``: directed 5-sigma slide mass against ``t_c``."""
-    from pathlib import Path
-
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from ..report.figures import save_figure
-    fig, ax = plt.subplots(figsize=(6.5, 4))
-    for plan, style, kw in zip(PLANS, ("o-", "s:", "^--"),
-                               ({"ms": 10, "mfc": "none", "lw": 3, "alpha": 0.6}, {}, {})):
-        rr = [x for x in result["rows"] if x["plan"] == plan and x["testable"]]
-        ax.semilogy([x["t_c_after_perigee_h"] for x in rr],
-                    [x["slide_mass_5sigma_kg"] for x in rr], style, label=plan, **kw)
-    ax.axvline(0.0, color="k", lw=0.5)
-    ax.set_xlabel("t_c - perigee (h)")
-    ax.set_ylabel(f"mass moved {result['slide_displacement_m']:.0f} m at 5 sigma (kg)")
-    ax.set_title("smallest detectable slide (directed, Cramér–Rao)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    paths = save_figure(fig, Path(out) / "change_map_ramses")
-    plt.close(fig)
-    return paths
-
-
-def run(out, *, progress=True) -> dict:
-    """Write ``change_ramses.json``, ``change_ramses.md`` and the figure into ``out``."""
-    import json
-    import time
-    from pathlib import Path
-
-    from .change import Case
-    wall = time.perf_counter()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    r = ramses_map(Case(), progress=progress)
-    r["wall_time_s"] = time.perf_counter() - wall
-    (out / "change_ramses.json").write_text(json.dumps(r, indent=1))
-    (out / "change_ramses.md").write_text(markdown(r))
-    figure(r, out)
-    return r
-
-
-if __name__ == "__main__":  # pragma: no cover
-    import sys
-    run(sys.argv[1] if len(sys.argv) > 1 else "docs/studies/change")
