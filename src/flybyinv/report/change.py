@@ -91,12 +91,24 @@ def figures(result, out) -> list[Path]:
     axes[0].set_title("slide mass at 5 sigma from the attitude (dI)")
     axes[1].set_title("slide mass at 5 sigma from the radar (dc)")
     for ax in axes:
-        ax.set_xlabel("t_c - perigee (h)")
-        ax.set_ylabel("mass moved 100 m (kg)")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+        _mass_axes(ax, "mass moved 100 m (kg)", 7)
+    return _save(fig, out, "change_map")
+
+
+def _mass_axes(ax, ylabel: str, fontsize: int) -> None:
+    """Labels, grid and legend of a detectable-mass-against-t_c panel."""
+    ax.set_xlabel("t_c - perigee (h)")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=fontsize)
+
+
+def _save(fig, out, name: str):
+    """``out/name.png`` and ``.pdf`` (:func:`~.figures.save_figure`); the figure is closed."""
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
-    paths = save_figure(fig, Path(out) / "change_map")
+    paths = save_figure(fig, Path(out) / name)
     plt.close(fig)
     return paths
 
@@ -143,7 +155,6 @@ def ramses_markdown(result) -> str:
 
 def ramses_figure(result, out):
     """``change_map_ramses.png/.pdf``: directed 5-sigma slide mass against ``t_c``."""
-    from pathlib import Path
 
     import matplotlib
     matplotlib.use("Agg")
@@ -156,12 +167,6 @@ def ramses_figure(result, out):
         ax.semilogy([x["t_c_after_perigee_h"] for x in rr],
                     [x["slide_mass_5sigma_kg"] for x in rr], style, label=plan, **kw)
     ax.axvline(0.0, color="k", lw=0.5)
-    ax.set_xlabel("t_c - perigee (h)")
-    ax.set_ylabel(f"mass moved {result['slide_displacement_m']:.0f} m at 5 sigma (kg)")
     ax.set_title("smallest detectable slide (directed, Cramér–Rao)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    paths = save_figure(fig, Path(out) / "change_map_ramses")
-    plt.close(fig)
-    return paths
+    _mass_axes(ax, f"mass moved {result['slide_displacement_m']:.0f} m at 5 sigma (kg)", 8)
+    return _save(fig, out, "change_map_ramses")
