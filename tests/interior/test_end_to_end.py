@@ -14,10 +14,9 @@ from __future__ import annotations
 import json
 import math
 
-import numpy as np
 import pytest
-import trimesh
 
+from flybyinv.body.example_meshes import peanut_mesh, potato_mesh
 from flybyinv.cli import main
 
 ORBIT = {"distance": 7.0e7, "speed": 5700.0, "perigee": 3.8e7}
@@ -56,33 +55,6 @@ window = ["{WINDOW[0]}", "{WINDOW[1]}"]
 noise = "paper-baseline"
 seed = 0
 """
-
-
-def peanut_mesh(path) -> str:
-    """A contact-binary-like closed mesh (not a built-in): an icosphere pushed out radially with
-    a waist at x = 0 (the neck), unequal lobes and a small twist; ~410 m long; OBJ in m."""
-    sphere = trimesh.creation.icosphere(subdivisions=3)
-    u = np.asarray(sphere.vertices)
-    r = (1.0 - 0.45 * np.exp(-(u[:, 0] / 0.3) ** 2)) * (1.0 + 0.12 * u[:, 0]) \
-        * (1.0 + 0.08 * u[:, 1] * u[:, 2])
-    v = u * r[:, None] * np.array([205.0, 120.0, 100.0])
-    lines = [f"v {x:.9f} {y:.9f} {z:.9f}" for x, y, z in v]
-    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in sphere.faces]
-    path.write_text("\n".join(lines) + "\n")
-    return str(path)
-
-
-def potato_mesh(path) -> str:
-    """A lumpy triaxial body (not a built-in): an icosphere stretched to 200 x 150 x 120 m
-    semi-axes with low-order bumps, so its centroid is off the reference point; OBJ in m."""
-    sphere = trimesh.creation.icosphere(subdivisions=3)
-    u = np.asarray(sphere.vertices)
-    r = 1.0 + 0.10 * u[:, 0] + 0.06 * u[:, 1] * u[:, 2] - 0.05 * u[:, 1] ** 2
-    v = u * r[:, None] * np.array([200.0, 150.0, 120.0])
-    lines = [f"v {x:.9f} {y:.9f} {z:.9f}" for x, y, z in v]
-    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in sphere.faces]
-    path.write_text("\n".join(lines) + "\n")
-    return str(path)
 
 
 def run_pipeline(tmp_path, toml: str, shape_arg: list, hypotheses: str, extra=(), seed=1):

@@ -99,9 +99,8 @@ def test_multistart_finds_the_global_optimum_past_a_known_local_minimum(tmp_path
     BIC among the global optima."""
     import warnings
 
-    from test_end_to_end import peanut_mesh
-
     from flybyinv.body import load_shape
+    from flybyinv.body.example_meshes import peanut_mesh
     from flybyinv.interior import ShapeContext, core_mantle, homogeneous, simulated, test_hypotheses
 
     ctx = ShapeContext(load_shape(peanut_mesh(tmp_path / "peanut.obj"), units="m"))

@@ -35,59 +35,15 @@ from scipy.spatial.transform import Rotation
 
 from flybyinv.invert.crb import cramer_rao_bound
 from flybyinv.invert.inertia.batch_measured import BatchMeasuredOptions, batch_measured
-from flybyinv.observe.measurements.simulate import MeasurementTrack, observe_measurements
-from flybyinv.observe.noise import InstrumentNoise
-from flybyinv.scenarios import load_scenario, simulate
-from flybyinv.scenarios.simulate import build_shape
+from flybyinv.studies.measured_setup import make_plan, noisy
 
 N_DRAWS = 50
 ALPHA = 1e-3
-OFFSET_M = [8000.0, 4000.0, 3000.0]
-
-
-def tracks():
-    return [MeasurementTrack("lightcurves", "photometry", 300.0, ("568", "F51", "950"),
-                             noise=InstrumentNoise(mag=0.01, night_mag=0.02)),
-            MeasurementTrack("ramses", "imaging", 600.0, (), spacecraft={"offset_m": OFFSET_M},
-                             landmarks=100, noise=InstrumentNoise(px=1.0))]
 
 
 @pytest.fixture(scope="module")
 def plan():
     return make_plan()
-
-
-def make_plan():
-    """``(sim, shape, clean values {kind: value}, orbit, start, truth ratios)``."""
-    sc = load_scenario("apophis-2029-goldstone").replace(
-        propagation={"output_step": 60.0}, observation={"cadence": 60.0})
-    sim = simulate(sc)
-    shape = build_shape(sc)
-    out = observe_measurements(sim.trajectory, sim.body.com_offset, tracks(), rng=0,
-                               draw_noise=False, shape=shape)
-    clean = {v.kind: v for vs in out.values() for v in vs}
-    tr = sim.trajectory
-    t0 = min(float(v.t[0]) for v in clean.values())
-    i0 = int(np.searchsorted(tr.t, t0))
-    orbit = {"r0": tr.r_c[i0], "v0": tr.v_c[i0], "t0": float(tr.t[i0]),
-             "c": np.asarray(sim.body.com_offset)}
-    truth = np.asarray(sim.body.normalised_ratios)
-    q0 = (Rotation.from_quat(tr.q[i0], scalar_first=True)
-          * Rotation.from_rotvec([2e-3, -1e-3, 1e-3])).as_quat(scalar_first=True)
-    start = {"q0": q0, "omega0": tr.omega[i0] * (1 + 1e-4), "ratios": truth * (1 + 1e-3)}
-    return sim, shape, clean, orbit, start, truth
-
-
-def noisy(value, rng):
-    """A noise draw of ``value`` by its own law: white per sample (and per component), plus
-    the photometric zero point per observatory-night."""
-    s = value.sigma
-    err = s * rng.standard_normal(s.shape)
-    if value.kind == "photometry" and value.sigma_session_mag:
-        g = value.groups()
-        common = value.sigma_session_mag * rng.standard_normal(g.max() + 1)
-        err[:, 0] += np.where(g >= 0, common[np.maximum(g, 0)], 0.0)
-    return value.with_values(value.values + err)
 
 
 def _fit(data, orbit, start, truth, attitude=None, **options):
