@@ -7,18 +7,19 @@ cadence) -> ``flybyinv invert --method batch --com-method joint --moments3 on --
 ``flybyinv interior`` with homogeneous and the true hypothesis. Records p, chi^2, the true
 parameters' z = (fit - truth) / sigma, and the homogeneous significance.
 
-    python bench/study_interior_truth.py [--seeds 10] [--cases all] [--workers 1]
+    python -m flybyinv.studies.interior_truth [--seeds 10] [--cases all] [--workers 1]
 
 Writes ``docs/studies/interior/interior_truth.json`` and prints a table. One run is ~90 s on one
 core (simulate 33 s, invert 41 s, interior 15 s); the full 5 x 10 takes ~75 core-minutes.
+Each command runs in a child process (``python -m flybyinv.cli``, as a user runs it), so a
+run's wall time includes three interpreter starts.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import json
+import subprocess
 import sys
 import tempfile
 import time
@@ -27,10 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests" / "interior"))
-
-from test_end_to_end import peanut_mesh, potato_mesh
+from ..body.example_meshes import peanut_mesh, potato_mesh
 
 ORBIT = (1.4e8, 5440.0)            # perigee at 24,187 s: perigee +-20,000 s fits in 45,000 s
 DURATION = 45_000.0
@@ -69,7 +67,7 @@ seed = 0
 
 def _case(name, folder):
     """(toml, interior arguments, true hypothesis, its true parameters)."""
-    from flybyinv.scenarios import build_scenario_body, load_scenario
+    from ..scenarios import build_scenario_body, load_scenario
 
     if name in ("peanut-bilobed", "peanut-void"):
         obj = peanut_mesh(folder / "peanut.obj")
@@ -116,11 +114,10 @@ def _case(name, folder):
 
 
 def _main_quiet(argv):
-    from flybyinv.cli import main
-    buf, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(err):
-        rc = main(argv)
-    return rc, buf.getvalue(), err.getvalue()
+    """``flybyinv <argv>`` as a user runs it (a child process: studies/ do not import cli/)."""
+    r = subprocess.run([sys.executable, "-m", "flybyinv.cli", *argv], capture_output=True,
+                       text=True, check=False)
+    return r.returncode, r.stdout, r.stderr
 
 
 def run_one(name: str, seed: int) -> dict:
@@ -164,7 +161,7 @@ def main():
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--cases", default="all")
     ap.add_argument("--workers", type=int, default=1)
-    ap.add_argument("--out", default=str(ROOT / "docs/studies/interior/interior_truth.json"))
+    ap.add_argument("--out", default="docs/studies/interior/interior_truth.json")
     args = ap.parse_args()
     cases = CASES if args.cases == "all" else args.cases.split(",")
     jobs = [(c, s) for c in cases for s in range(1, args.seeds + 1)]

@@ -20,7 +20,7 @@ Reported (and written to ``--out``/results.json, the summary to ``--out``/README
 
 The CI variant is ``tests/invert/inertia/test_batch_goldstone.py`` (the first 10 seeds).
 
-    FLYBYINV_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python bench/study_batch_goldstone.py \
+    FLYBYINV_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python -m flybyinv.studies.batch_goldstone \
         [--draws 40] [--first 1] [--out docs/studies/batch-goldstone]
 """
 
@@ -41,11 +41,11 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from flybyinv.body.mass_model import RATIO_NAMES
-from flybyinv.invert import invert_inertia
-from flybyinv.scenarios import load_scenario, simulate
-from flybyinv.scenarios.simulate import observe_tracking
-from flybyinv.studies.study2029 import _combined
+from ..body.mass_model import RATIO_NAMES
+from ..invert import invert_inertia
+from ..scenarios import load_scenario, simulate
+from ..scenarios.simulate import observe_tracking
+from .study2029 import _combined
 
 ALPHA = 1e-3
 
@@ -153,7 +153,7 @@ def report(s, args) -> str:
     return "\n".join([
         "# The default batch fit on the Goldstone plan (issue 16 item 2)",
         "",
-        (f"`python bench/study_batch_goldstone.py --draws {args.draws} --first {args.first}`: "
+        (f"`python -m flybyinv.studies.batch_goldstone --draws {args.draws} --first {args.first}`: "
         f"the `apophis-2029-goldstone` truth simulated once, {s['draws']} noise draws of its two "
         f"tracks (seeds {args.first}-{last}), `invert_inertia(obs, method=\"batch\")` with its "
         "defaults (the staged start, docs/method-notes.md \"Starts of the batch fit\"). Every "

@@ -11,7 +11,7 @@ of those that changed, and the pole shift (medians with their sampling sigma).
 
 The logic lives in :mod:`flybyinv.studies.spin_change` (also run by ``flybyinv study``)::
 
-    python bench/study_spin_change.py --draws 1000 --seed 2029
+    python -m flybyinv.studies.spin_change_sweep --draws 1000 --seed 2029
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from flybyinv.studies.spin_change import START_OFFSET, spin_change_sweep
+from .spin_change import START_OFFSET, spin_change_sweep
 
 
 def _line(s: dict, unit: str = "") -> str:

@@ -3,11 +3,11 @@
 For each truth (homogeneous; bilobed: +x half 30 % denser; rubble pile: core 30 % denser within
 0.4 of the largest half-width plus three voids of density 0.05), exact moments on the built-in
 Apophis-like shape, Gaussian noise with the Cramér–Rao covariance of the baseline-noise perigee
-window (``bench/study_interior_crb.py``), and the four hypotheses homogeneous, bilobed (free
+window (:mod:`flybyinv.studies.interior_crb`), and the four hypotheses homogeneous, bilobed (free
 split and contrast), core-mantle (free radius and contrast) and rubble-pile (free core and three
 voids of known size) fitted to each draw.
 
-    PYTHONPATH=src python bench/study_interior_hypotheses.py [--draws 50] [--tag ""]
+    python -m flybyinv.studies.interior_hypotheses [--draws 50] [--tag ""]
 
 Prints and writes ``docs/studies/interior/hypotheses<tag>.json``: per truth and hypothesis the
 chi^2 quantiles, the fraction of draws accepted (p >= 0.05) and the smallest exclusion
@@ -24,13 +24,14 @@ from pathlib import Path
 
 import numpy as np
 
-from flybyinv.body import RubblePile, apophis_like
-from flybyinv.interior.data import simulated
-from flybyinv.interior.fit import fit_hypothesis
-from flybyinv.interior.hypotheses import ShapeContext
-from flybyinv.interior.registry import bilobed, core_mantle, homogeneous, rubble_pile
+from ..body import RubblePile, apophis_like
+from ..interior.data import simulated
+from ..interior.fit import fit_hypothesis
+from ..interior.hypotheses import ShapeContext
+from ..interior.registry import bilobed, core_mantle, homogeneous, rubble_pile
 
-OUT = Path(__file__).resolve().parents[1] / "docs" / "studies" / "interior"
+OUT = Path("docs/studies/interior")
+"""Where the interior studies read and write (relative to the repository root, where they run)."""
 
 
 def truths(shape):

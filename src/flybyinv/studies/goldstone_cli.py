@@ -1,39 +1,43 @@
 """The realistic plan end to end, as a user runs it (issue 16): for each seed,
 ``flybyinv simulate apophis-2029-goldstone --seed S`` then ``flybyinv invert`` on its two track
-files with no method flags. Writes ``results.json`` and ``README.md`` to ``--out``.
+files with no method flags, each in a child process (``python -m flybyinv.cli``), so the times
+include an interpreter start. Writes ``results.json`` and ``README.md`` to ``--out``.
 
-    python bench/study_goldstone_cli.py [--seeds 1 2 3 4 5] [--out docs/studies/goldstone-cli]
+    python -m flybyinv.studies.goldstone_cli [--seeds 1 2 3 4 5] [--out docs/studies/goldstone-cli]
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import json
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-from flybyinv.cli import main
+
+def _flybyinv(argv: list[str], capture: bool = False) -> subprocess.CompletedProcess:
+    """``flybyinv <argv>`` in a child process, as a user runs it (studies/ do not import cli/)."""
+    return subprocess.run([sys.executable, "-m", "flybyinv.cli", *argv], check=False,
+                          capture_output=capture, text=True)
 
 
 def one(seed: int, work: Path) -> dict:
     run = work / f"s{seed}"
     t0 = time.perf_counter()
-    assert main(["simulate", "apophis-2029-goldstone", "--out", str(run), "--seed", str(seed),
-                 "--quiet"]) == 0
+    assert _flybyinv(["simulate", "apophis-2029-goldstone", "--out", str(run), "--seed",
+                      str(seed), "--quiet"]).returncode == 0
     t_sim = time.perf_counter() - t0
-    buf = io.StringIO()
     t0 = time.perf_counter()
-    with contextlib.redirect_stdout(buf):
-        rc = main(["invert", str(run / "observations_radar.ecsv"),
+    r = _flybyinv(["invert", str(run / "observations_radar.ecsv"),
                    str(run / "observations_attitude.ecsv"), "--body", str(run / "truth.json"),
-                   "--json"])
+                   "--json"], capture=True)
     t_inv = time.perf_counter() - t0
-    res = json.loads(buf.getvalue())
+    rc = r.returncode
+    res = json.loads(r.stdout)
     out = {"seed": seed, "exit_code": rc, "simulate_s": t_sim, "invert_s": t_inv}
     for fam in ("inertia", "com_offset"):
         est = res[fam]
@@ -45,11 +49,11 @@ def one(seed: int, work: Path) -> dict:
     return out
 
 
-def main_():
-    ap = argparse.ArgumentParser()
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5])
     ap.add_argument("--out", default="docs/studies/goldstone-cli")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as work:
         rows = [one(s, Path(work)) for s in args.seeds]
     folder = Path(args.out)
@@ -57,7 +61,7 @@ def main_():
     (folder / "results.json").write_text(json.dumps(rows, indent=1))
     lines = [("# `flybyinv simulate apophis-2029-goldstone --seed S` then `flybyinv invert` on its "
              "two track files, no method flags"), "",
-             f"`python bench/study_goldstone_cli.py --seeds {' '.join(map(str, args.seeds))}`",
+             f"`python -m flybyinv.studies.goldstone_cli --seeds {' '.join(map(str, args.seeds))}`",
              "", ("| seed | exit | inertia trusted | max |z| ratios | offset trusted | max |z| "
              "offset | offset σ (m) | invert (s) |"), "|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -71,4 +75,4 @@ def main_():
 
 
 if __name__ == "__main__":
-    main_()
+    main()

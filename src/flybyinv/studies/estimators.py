@@ -22,7 +22,7 @@ with the Cramér–Rao bound of the same tracking. Prints a table, writes ``resu
 
 Usage::
 
-    python bench/study_estimators.py --out study_out --draws 50 --workers 2
+    python -m flybyinv.studies.estimators --out study_out --draws 50 --workers 2
 """
 
 from __future__ import annotations
@@ -38,6 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .estimators_summary import noise_free_table, print_table, summarise
+
 GM = 3.986004418e14
 BODIES = ("paper-apophis-rubble-pile", "paper-ellipsoid-uniform")
 CADENCE_SPARSE = 600.0
@@ -51,8 +53,8 @@ def shape_prior_moments3():
     """T3 / Ixx (m) of the homogeneous-density body of the rubble pile's shape: what a shape
     model alone predicts for the octupole (paper assumption 4)."""
     if "m" not in _PRIOR:
-        from flybyinv.invert import moments3 as M3
-        from flybyinv.scenarios import build_scenario_body, load_scenario
+        from ..invert import moments3 as M3
+        from ..scenarios import build_scenario_body, load_scenario
         _PRIOR["m"] = M3.normalised_moments3(build_scenario_body(
             load_scenario("paper-apophis-homogeneous")))
     return _PRIOR["m"]
@@ -61,7 +63,7 @@ def shape_prior_moments3():
 def simulate_body(name):
     """The truth of one scenario over 1.51e5 s (cached per process)."""
     if name not in _SIM:
-        from flybyinv.scenarios import load_scenario, simulate
+        from ..scenarios import load_scenario, simulate
         sc = load_scenario(name).replace(propagation={"duration": 1.51e5},
                                          observation={"window": [0.0, 1.51e5]})
         _SIM[name] = simulate(sc)
@@ -69,7 +71,7 @@ def simulate_body(name):
 
 
 def windows(sim):
-    from flybyinv.dynamics import time_of_perigee
+    from ..dynamics import time_of_perigee
     tr = sim.trajectory
     tp = time_of_perigee(np.array(tr.r_c[0]), np.array(tr.v_c[0]), GM)
     t0 = 5.0 * round((tp - 5.0e4) / 5.0)
@@ -84,8 +86,8 @@ def moments3_for(name, window_name):
 
 
 def _window_obs(sim, window, noise=None, seed=0, cadence=5.0):
-    from flybyinv.invert.common import validate as V
-    from flybyinv.observe import NoiseModel, observe
+    from ..invert.common import validate as V
+    from ..observe import NoiseModel, observe
     noise = NoiseModel.none() if noise is None else noise
     obs = observe(sim.trajectory, sim.body.com_offset, cadence=cadence, window=window,
                   noise=noise, rng=seed, meta={"gm": GM})
@@ -106,13 +108,13 @@ def run_one(task):
     """One (body, window, seed) draw: every estimator on the same observations."""
     name, wname, seed, noise_free = task
     warnings.simplefilter("ignore")
-    from flybyinv.invert import moments3 as M3
-    from flybyinv.invert.inertia.batch import batch
-    from flybyinv.invert.inertia.euler_pso import paper_pso
-    from flybyinv.invert.inertia.integral import integral
-    from flybyinv.invert.inertia.linear import linear
-    from flybyinv.invert.offset.joint import joint, paper_objective_lsq
-    from flybyinv.observe import NoiseModel
+    from ..invert import moments3 as M3
+    from ..invert.inertia.batch import batch
+    from ..invert.inertia.euler_pso import paper_pso
+    from ..invert.inertia.integral import integral
+    from ..invert.inertia.linear import linear
+    from ..invert.offset.joint import joint, paper_objective_lsq
+    from ..observe import NoiseModel
     sim = simulate_body(name)
     body = sim.body
     wins, _ = windows(sim)
@@ -187,8 +189,8 @@ def run_one(task):
 
 
 def crb_all(names, draws_cadence=(5.0, CADENCE_SPARSE)):
-    from flybyinv.invert.crb import cramer_rao_bound
-    from flybyinv.observe import NoiseModel
+    from ..invert.crb import cramer_rao_bound
+    from ..observe import NoiseModel
     out = {}
     for name in names:
         sim = simulate_body(name)
@@ -205,10 +207,10 @@ def crb_all(names, draws_cadence=(5.0, CADENCE_SPARSE)):
 def timing(name):
     """One batch fit of the 1e5 s perigee arc at 5 s, the closed form and the paper's PSO."""
     warnings.simplefilter("ignore")
-    from flybyinv.invert.inertia.batch import batch
-    from flybyinv.invert.inertia.euler_pso import EulerResidual, paper_pso, prepare
-    from flybyinv.invert.inertia.linear import linear
-    from flybyinv.observe import NoiseModel
+    from ..invert.inertia.batch import batch
+    from ..invert.inertia.euler_pso import EulerResidual, paper_pso, prepare
+    from ..invert.inertia.linear import linear
+    from ..observe import NoiseModel
     sim = simulate_body(name)
     wins, _ = windows(sim)
     _, win = _window_obs(sim, wins["perigee"], NoiseModel.paper_baseline(), 12345)
@@ -252,9 +254,9 @@ def timing(name):
 def paper_com_pso_check(name, n_draws, max_iter):
     """The paper's PSO on Eq. 16 on a few draws, beside the bounded least-squares minimiser."""
     warnings.simplefilter("ignore")
-    from flybyinv.invert.offset.joint import paper_objective_lsq
-    from flybyinv.invert.offset.kepler_fit import paper_pso
-    from flybyinv.observe import NoiseModel
+    from ..invert.offset.joint import paper_objective_lsq
+    from ..invert.offset.kepler_fit import paper_pso
+    from ..observe import NoiseModel
     sim = simulate_body(name)
     wins, _ = windows(sim)
     box = _box(sim.body)
@@ -267,147 +269,6 @@ def paper_com_pso_check(name, n_draws, max_iter):
         rows.append({"seed": seed, "pso": est.x.tolist(), "ls": rho.tolist(),
                      "truth": np.asarray(sim.body.com_offset).tolist(), "nit": est.nit})
     return rows
-
-
-# ------------------------------------------------------------------------------ statistics
-
-def summarise(rows, crb):
-    """Per (body, window): RMS, std, mean, mean formal sigma, and their ratios."""
-    groups = {}
-    for r in rows:
-        if r["noise_free"]:
-            continue
-        groups.setdefault((r["body"], r["window"]), []).append(r)
-    out = {}
-    for (name, wname), rs in groups.items():
-        truth = np.array(rs[0]["truth"]["ratios"])
-        c_true = np.array(rs[0]["truth"]["c"])
-        g = {"n_draws": len(rs)}
-        for key in ("linear", "integral", "batch", "batch_no_m3", "batch_prior", "paper_pso",
-                    "paper_ls"):
-            if key not in rs[0]:
-                continue
-            X = np.array([r[key]["x"] for r in rs])
-            err = X - truth
-            d = {"rms_abs": np.sqrt(np.mean(err ** 2, axis=0)).tolist(),
-                 "rms_rel": (np.sqrt(np.mean(err ** 2, axis=0)) / np.abs(truth)).tolist(),
-                 "std": err.std(axis=0, ddof=1).tolist(), "mean": err.mean(axis=0).tolist()}
-            if "sigma" in rs[0][key]:
-                S = np.array([r[key]["sigma"] for r in rs])
-                sig = S.mean(axis=0)
-                d["sigma_formal"] = sig.tolist()
-                d["std_over_sigma"] = (err.std(axis=0, ddof=1) / sig).tolist()
-                d["rms_over_sigma"] = (np.sqrt(np.mean(err ** 2, axis=0)) / sig).tolist()
-            if "model_error_suspected" in rs[0][key]:
-                d["model_error_flag_rate"] = float(np.mean([r[key]["model_error_suspected"]
-                                                            for r in rs]))
-            if "wall_s" in rs[0][key]:
-                d["wall_s_median"] = float(np.median([r[key]["wall_s"] for r in rs]))
-            g[key] = d
-        cb = crb[f"{name}|{wname}|5"]
-        g["crb_ratios_sigma"] = cb["ratios_sigma"]
-        if "batch" in g:
-            rms = np.array(g["batch"]["rms_abs"])
-            g["batch"]["std_over_crb"] = (np.array(g["batch"]["std"])
-                                          / np.array(cb["ratios_sigma"])).tolist()
-            g["batch"]["rms_over_crb"] = (rms / np.array(cb["ratios_sigma"])).tolist()
-            g["paper_over_batch_rms"] = (np.array(g["paper_pso"]["rms_abs"]) / rms).tolist()
-        if "batch_prior" in g:
-            g["paper_over_batch_prior_rms"] = (np.array(g["paper_pso"]["rms_abs"])
-                                               / np.array(g["batch_prior"]["rms_abs"])).tolist()
-        for key, crb_key in (("joint", "5"), ("joint_600s", "600"), ("paper_com_ls", None),
-                             ("paper_com_ls_600s", None)):
-            X = np.array([r[key]["x"] for r in rs])
-            err = X - c_true
-            d = {"rms": np.sqrt(np.mean(err ** 2, axis=0)).tolist(),
-                 "std": err.std(axis=0, ddof=1).tolist(), "mean": err.mean(axis=0).tolist()}
-            if "sigma" in rs[0][key]:
-                sig = np.array([r[key]["sigma"] for r in rs]).mean(axis=0)
-                d["sigma_formal"] = sig.tolist()
-                d["std_over_sigma"] = (err.std(axis=0, ddof=1) / sig).tolist()
-            if crb_key:
-                cs = np.array(crb[f"{name}|{wname}|{crb_key}"]["com_sigma"])
-                d["crb_sigma"] = cs.tolist()
-                d["std_over_crb"] = (err.std(axis=0, ddof=1) / cs).tolist()
-            g[key] = d
-        out[f"{name}|{wname}"] = g
-    return out
-
-
-def noise_free_table(rows):
-    out = {}
-    for r in rows:
-        if not r["noise_free"]:
-            continue
-        truth = np.array(r["truth"]["ratios"])
-        d = {}
-        for key in ("linear", "integral", "batch", "batch_no_m3", "batch_prior", "paper_pso",
-                    "paper_ls"):
-            if key in r:
-                err = np.array(r[key]["x"]) - truth
-                d[key] = {"abs": err.tolist(),
-                          "rel": np.where(np.abs(truth) > 1e-12, err / np.abs(truth),
-                                          np.nan).tolist()}
-        for key in ("joint", "joint_600s", "paper_com_ls"):
-            d[key] = (np.array(r[key]["x"]) - np.array(r["truth"]["c"])).tolist()
-        out[f"{r['body']}|{r['window']}"] = d
-    return out
-
-
-def print_table(summary, nf, timing_res):
-    f = "{:.2e}".format
-    print("\n=== noise-free errors (ratios: |error| relative to truth, or absolute where the "
-          "truth is 0; offset: m) ===")
-    for key, d in nf.items():
-        print(key)
-        for est in ("linear", "integral", "batch", "batch_no_m3", "batch_prior", "paper_pso"):
-            if est in d:
-                rel = np.array(d[est]["rel"], dtype=float)
-                ab = np.array(d[est]["abs"])
-                show = np.where(np.isfinite(rel), np.abs(rel), np.abs(ab))
-                print(f"  {est:12s} max {f(show.max())}  " + " ".join(f(v) for v in show))
-        for est in ("joint", "joint_600s", "paper_com_ls"):
-            print(f"  {est:12s} c err " + " ".join(f(v) for v in d[est]))
-    print("\n=== baseline noise Monte Carlo ===")
-    for key, g in summary.items():
-        print(f"{key}  ({g['n_draws']} draws)")
-        print("  ratios: RMS relative error [Iyy/Ixx, Izz/Ixx] | std/formal sigma (5) | "
-              "RMS/sigma")
-        for est in ("linear", "integral", "batch", "batch_no_m3", "batch_prior", "paper_pso",
-                    "paper_ls"):
-            if est not in g:
-                continue
-            d = g[est]
-            line = f"    {est:12s} {f(d['rms_rel'][0])} {f(d['rms_rel'][1])}"
-            if "std_over_sigma" in d:
-                line += " | " + " ".join(f"{v:.2f}" for v in d["std_over_sigma"])
-                line += " | " + " ".join(f"{v:.2f}" for v in d["rms_over_sigma"])
-            if "model_error_flag_rate" in d:
-                line += f" | model-error flag {d['model_error_flag_rate']:.0%}"
-            print(line)
-        crb = np.array(g["crb_ratios_sigma"]) / np.abs(np.array(
-            g.get("truth", [1] * 5))) if False else g["crb_ratios_sigma"]
-        print("    CRB sigma (abs)  " + " ".join(f(v) for v in crb))
-        if "batch" in g:
-            print("    batch std/CRB " + " ".join(f"{v:.2f}" for v in g["batch"]["std_over_crb"])
-                  + "   paper/batch RMS " + " ".join(f"{v:.0f}" for v in
-                                                      g["paper_over_batch_rms"]))
-        if "paper_over_batch_prior_rms" in g:
-            print("    paper/batch_prior RMS " + " ".join(
-                f"{v:.0f}" for v in g["paper_over_batch_prior_rms"]))
-        print("  centre of mass: RMS per axis (m) | std/formal | std/CRB")
-        for est in ("joint", "joint_600s", "paper_com_ls", "paper_com_ls_600s"):
-            d = g[est]
-            line = f"    {est:18s} " + " ".join(f(v) for v in d["rms"])
-            if "std_over_sigma" in d:
-                line += " | " + " ".join(f"{v:.2f}" for v in d["std_over_sigma"])
-            if "std_over_crb" in d:
-                line += " | " + " ".join(f"{v:.2f}" for v in d["std_over_crb"])
-            print(line)
-    if timing_res:
-        print("\n=== timing (s) ===")
-        for k, v in timing_res.items():
-            print(f"  {k}: {v:.4g}" if isinstance(v, float) else f"  {k}: {v}")
 
 
 def figure(summary, out_dir):

@@ -1,7 +1,7 @@
 """Cramér–Rao covariances of (offset, ratios, degree-3 moments) for the paper's three Apophis
 interiors at the paper's baseline noise on the perigee window, saved for the interior study.
 
-    PYTHONPATH=src python bench/study_interior_crb.py [--window 40000] [--cadence 5]
+    python -m flybyinv.studies.interior_crb [--window 40000] [--cadence 5]
 
 Writes ``docs/studies/interior/crb_<case>.json`` (joint covariance of the 15 measured quantities
 in :class:`flybyinv.interior.data.MomentData` layout: offset, ratios, u3). Minutes per case.
@@ -16,13 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
-from flybyinv.body.mass_model import RATIO_NAMES
-from flybyinv.dynamics import time_of_perigee
-from flybyinv.invert.crb import COM_NAMES, cramer_rao_bound
-from flybyinv.scenarios import initial_state, load_scenario, simulate
+from ..body.mass_model import RATIO_NAMES
+from ..dynamics import time_of_perigee
+from ..invert.crb import COM_NAMES, cramer_rao_bound
+from ..scenarios import initial_state, load_scenario, simulate
 
 CASES = ("paper-apophis-homogeneous", "paper-apophis-bilobed", "paper-apophis-rubble-pile")
-OUT = Path(__file__).resolve().parents[1] / "docs" / "studies" / "interior"
+OUT = Path("docs/studies/interior")
+"""Where the interior studies read and write (relative to the repository root, where they run)."""
 
 
 def main(argv=None):

@@ -4,10 +4,13 @@ AIME's test lump scaled to the built-in shape (as tests/interior/test_interior_p
 radius free, the flyby-sized covariance of the interior tests (seeded data, rng 3); the
 least-squares fit (multi-start, seed 0), then emcee from it for ``--steps`` steps (default 1,400:
 not converged -- tau ~ 235 steps along the ridge asks ~12,000 -- and the figure says so). Writes
-``docs/studies/aime/lumpy-corner.{png,pdf}`` and ``lumpy-posterior.json`` (std / sigma, the
-comparison, the sampler's message).
+``docs/studies/aime/lumpy-posterior.json`` (std / sigma, the comparison, the sampler's message)
+and ``lumpy-samples.npz`` (the samples, the fit and its covariance); the corner plot
+``lumpy-corner.{png,pdf}`` and the sentence on where the two differ are drawn from those files by
+:mod:`flybyinv.report.aime_lumpy` (studies/ never import report/)::
 
-    python bench/study_aime_lumpy.py [--steps 1400] [--out docs/studies/aime]
+    python -m flybyinv.studies.aime_lumpy [--steps 1400] [--out docs/studies/aime]
+    python -m flybyinv.report.aime_lumpy [--out docs/studies/aime]
 """
 
 from __future__ import annotations
@@ -20,10 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from flybyinv.body import apophis_like
-from flybyinv.interior import ShapeContext, fit_hypothesis, lumps, simulated
-from flybyinv.interior.posterior import sample_hypothesis
-from flybyinv.report.corner import corner_figure, gaussian_statement
+from ..body import apophis_like
+from ..interior import ShapeContext, fit_hypothesis, lumps, simulated
+from ..interior.posterior import sample_hypothesis
 
 SCALE = 225.0 / 1839.0
 LUMP = {"x": 500 * SCALE, "y": 0.0, "z": 0.0, "radius": 300 * SCALE, "contrast": 0.5}
@@ -39,11 +41,10 @@ def _cov():
     return corr * np.outer(SIGMA, SIGMA)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--steps", type=int, default=1400)
-    ap.add_argument("--out", default="docs/studies/aime")
-    args = ap.parse_args()
+def lumpy_posterior(steps: int = 1400):
+    """The fit and the sampled posterior (module docstring): ``(summary, sampled, fit)``, the
+    summary JSON-able (``compare`` holds :meth:`~flybyinv.invert.common.posterior.Posterior.
+    compare_gaussian`'s arrays as lists)."""
     ctx = ShapeContext(apophis_like())
     truth = lumps(1).with_fixed(**{f"lump1__{k}": v for k, v in LUMP.items()}).bind(ctx)
     data = simulated(truth.raw_moments([]), _cov(), rng=3)
@@ -51,25 +52,32 @@ def main() -> None:
         warnings.simplefilter("ignore")
         fit = fit_hypothesis(data, lumps(1), ctx, rng=0)
     hp = sample_hypothesis(data, lumps(1), ctx, rng=1, fit=fit,
-                           sampler_options={"max_steps": args.steps, "block": 350})
+                           sampler_options={"max_steps": steps, "block": 350})
     p = hp.posterior
     cmp = hp.compare()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    conv = "" if hp.status > 0 else " (NOT converged)"
-    paths = corner_figure(p.samples, list(p.names), fit.x, fit.covariance, out / "lumpy-corner",
-                          title=f"lumpy model, radius free: emcee{conv} (grey) vs the fit's "
-                                f"Gaussian (red, 1 and 2 sigma)")
     rep = {"names": list(p.names), "status": hp.status, "message": hp.message,
            "n_steps": p.meta["n_steps"], "n_walkers": p.meta["n_walkers"],
            "std_ratio": dict(zip(p.names, cmp["ratio_std"].tolist())),
            "skewness": dict(zip(p.names, cmp["skewness"].tolist())),
            "differs": dict(zip(p.names, [bool(b) for b in cmp["differs"]])),
-           "statement": gaussian_statement(cmp, converged=hp.status > 0),
-           "figures": [str(x) for x in paths],
+           "compare": {k: np.asarray(v).tolist() for k, v in cmp.items()},
            "load_average": list(os.getloadavg())}
+    return rep, hp, fit
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=1400)
+    ap.add_argument("--out", default="docs/studies/aime")
+    args = ap.parse_args(argv)
+    rep, hp, fit = lumpy_posterior(args.steps)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    np.savez(out / "lumpy-samples.npz", samples=hp.posterior.samples, x=fit.x,
+             covariance=fit.covariance, names=np.array(rep["names"]))
     (out / "lumpy-posterior.json").write_text(json.dumps(rep, indent=1))
-    print(json.dumps(rep, indent=1))
+    print(json.dumps({k: v for k, v in rep.items() if k != "compare"}, indent=1))
+    print(f"corner plot: python -m flybyinv.report.aime_lumpy --out {out}")
 
 
 if __name__ == "__main__":

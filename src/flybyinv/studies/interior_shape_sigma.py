@@ -1,7 +1,7 @@
 """The interior test with the shape model's own error carried (``--shape-sigma``): which of the
 paper's interiors stay distinguishable when the shape is known to 0.1, 1 or 5 m (RMS, smooth)?
 
-    PYTHONPATH=src python bench/study_interior_shape_sigma.py      (minutes)
+    python -m flybyinv.studies.interior_shape_sigma      (minutes)
 
 One noisy draw (seed 1) per truth at the Cramér–Rao covariance of the baseline-noise perigee
 window; hypotheses homogeneous, bilobed and core-mantle.
@@ -9,16 +9,16 @@ window; hypotheses homogeneous, bilobed and core-mantle.
 
 from __future__ import annotations
 
+import argparse
 import json
 import time
 import warnings
 from pathlib import Path
 
 import numpy as np
-from study_interior_hypotheses import truths
 
-from flybyinv.body import apophis_like
-from flybyinv.interior import (
+from ..body import apophis_like
+from ..interior import (
     ShapeContext,
     bilobed,
     core_mantle,
@@ -26,14 +26,17 @@ from flybyinv.interior import (
     simulated,
     test_hypotheses,
 )
-from flybyinv.interior.shape_error import with_shape_error
+from ..interior.shape_error import with_shape_error
+from .interior_hypotheses import truths
 
-OUT = Path(__file__).resolve().parents[1] / "docs" / "studies" / "interior"
+OUT = Path("docs/studies/interior")
+"""Where the interior studies read and write (relative to the repository root, where they run)."""
 CASES = {"homogeneous": "paper-apophis-homogeneous", "bilobed": "paper-apophis-bilobed",
          "rubble-pile": "paper-apophis-rubble-pile"}
 
 
-def main():
+def main(argv=None):
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args(argv)
     shape = apophis_like()
     ctx = ShapeContext(shape)
     th, _ = truths(shape)

@@ -1,5 +1,6 @@
 """Calibration of the batch attitude fit on photometry + imaging, 2029 geometry (issue 17 item 6):
-``--draws`` seeded noise draws, the numbers of ``tests/invert/inertia/test_batch_measured.py`` written out.
+``--draws`` seeded noise draws, the numbers of ``tests/invert/inertia/test_batch_measured.py`` written out
+(the set-up of both: :mod:`flybyinv.studies.measured_setup`).
 
 Truth, measurements and start as that test (its module docstring): ``apophis-2029-goldstone`` at
 60 s; ground photometry at night (Maunakea, Haleakala, La Palma; 300 s, 0.01 mag + 0.02 mag per
@@ -10,7 +11,7 @@ Reported (``--out``/results.json and README.md): RMS and mean of error/sigma per
 spread of an RMS of n unit normals ~1/sqrt(2n)), the Mahalanobis sum against chi2(5n), the worst
 |error|/sigma, the statuses, the sigmas of photometry alone and imaging alone, and seconds per fit.
 
-    FLYBYINV_NUM_THREADS=2 python bench/study_batch_measured.py [--draws 50] \
+    FLYBYINV_NUM_THREADS=2 python -m flybyinv.studies.batch_measured [--draws 50] \
         [--out docs/studies/batch-measured]
 """
 
@@ -18,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 import warnings
 from pathlib import Path
@@ -26,11 +26,9 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "invert" / "inertia"))
-from test_batch_measured import make_plan, noisy  # the test's own set-up
-
-from flybyinv.body.mass_model import RATIO_NAMES
-from flybyinv.invert.inertia.batch_measured import BatchMeasuredOptions, batch_measured
+from ..body.mass_model import RATIO_NAMES
+from ..invert.inertia.batch_measured import BatchMeasuredOptions, batch_measured
+from .measured_setup import make_plan, noisy  # the set-up its test uses too
 
 ALPHA = 1e-3
 
@@ -86,7 +84,7 @@ def main():
     mean = summary["mean_error_over_sigma"]
     lines = [
         "# The batch attitude fit on photometry + imaging, 2029 geometry (issue 17 item 6)", "",
-        (f"`python bench/study_batch_measured.py --draws {n}`: the truth, measurements and start "
+        (f"`python -m flybyinv.studies.batch_measured --draws {n}`: the truth, measurements and start "
          "of `tests/invert/inertia/test_batch_measured.py` (its docstring), draws "
          "`SeedSequence(17).spawn(n)`. Every number is in `results.json`."), "",
         f"* Status 1 (converged, observable, model accepted): {summary['status_1']}/{n}.",

@@ -8,26 +8,29 @@ the homogeneous hypothesis in the stretched shape, with the Cramér–Rao covari
 baseline-noise perigee window (``docs/studies/interior/crb_paper-apophis-homogeneous.json``),
 and the same for the bilobed truth against the bilobed hypothesis (free split and contrast).
 
-    PYTHONPATH=src python bench/study_interior_shape.py
+    python -m flybyinv.studies.interior_shape
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-from flybyinv.body import apophis_like
-from flybyinv.body.shapes import MeshShape
-from flybyinv.interior import ShapeContext, bilobed, fit_hypothesis, homogeneous, simulated
-from flybyinv.interior.fit import chi2_significance
+from ..body import apophis_like
+from ..body.shapes import MeshShape
+from ..interior import ShapeContext, bilobed, fit_hypothesis, homogeneous, simulated
+from ..interior.fit import chi2_significance
 
-OUT = Path(__file__).resolve().parents[1] / "docs" / "studies" / "interior"
+OUT = Path("docs/studies/interior")
+"""Where the interior studies read and write (relative to the repository root, where they run)."""
 
 
-def main():
+def main(argv=None):
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args(argv)
     shape = apophis_like()
     ctx = ShapeContext(shape)
     cov = np.array(json.loads((OUT / "crb_paper-apophis-homogeneous.json").read_text())
