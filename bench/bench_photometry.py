@@ -7,7 +7,7 @@ Sun, the tumbling uniform ellipsoid). The arc: its two Goldstone passes (8.8-13.
 
 * state vectors: the plan's draw of seed 1 (radar position/velocity and attitude samples),
   ``invert_inertia(obs, method="batch")`` with its defaults (staged start, degree 3) — what
-  ``bench/study_batch_goldstone.py`` times;
+  ``python -m flybyinv.studies.batch_goldstone`` times;
 * photometry: magnitudes every 60 s on the same samples from Palomar (675, beside Goldstone),
   0.01 mag. *A timing configuration, not an observing plan*: these passes are in California's
   daytime and after perigee the body is 14 deg from the Sun at phase ~166 deg, so ground
@@ -32,13 +32,13 @@ import warnings
 import numpy as np
 from _common import best_times_interleaved
 from scipy.spatial.transform import Rotation
-from study_batch_goldstone import draw, goldstone_truth
 
 from flybyinv.invert import invert_inertia
 from flybyinv.invert.inertia.batch_measured import batch_measured
 from flybyinv.observe.measurements.simulate import MeasurementTrack, observe_measurements
 from flybyinv.observe.noise import InstrumentNoise
 from flybyinv.scenarios.simulate import build_shape
+from flybyinv.studies.batch_goldstone import draw, goldstone_truth
 
 
 def main():

@@ -100,9 +100,9 @@ def test_a_track_file_alone_is_refused_with_what_it_lacks(tmp_path, capsys):
 
 def test_goldstone_plan_end_to_end_with_no_flags(tmp_path, capsys):
     """The realistic plan as a user runs it (issue 16 done-when; 5 seeds in
-    bench/study_goldstone_cli.py, docs/studies/goldstone-cli/): simulate the built-in Goldstone
-    scenario, invert its two track files with no method flags: both estimates trusted, within
-    4 sigma, the offset sigma <= 5 m."""
+    ``python -m flybyinv.studies.goldstone_cli``, docs/studies/goldstone-cli/): simulate the
+    built-in Goldstone scenario, invert its two track files with no method flags: both
+    estimates trusted, within 4 sigma, the offset sigma <= 5 m."""
     out = tmp_path / "gs"
     assert main(["simulate", "apophis-2029-goldstone", "--out", str(out), "--seed", "3",
                  "--quiet"]) == 0

@@ -5,8 +5,8 @@ accepted (p > 1e-3) with its parameters within 3 sigma, and homogeneous excluded
 
 One seed per case and, to keep each case under ~60 s, a shorter arc than the issue's: the orbit
 starts at 7e7 m so perigee comes at ~10,700 s, observed over perigee +-8,000 s (the issue:
-+-20,000 s; ``bench/study_interior_truth.py`` runs that on 10 seeds). The shorter arc loosens
-sigma (~3x), which only makes the acceptance easier to pass and the exclusion harder.
++-20,000 s; ``python -m flybyinv.studies.interior_truth`` runs that on 10 seeds). The shorter
+arc loosens sigma (~3x), which only makes the acceptance easier to pass and the exclusion harder.
 """
 
 from __future__ import annotations

@@ -1,11 +1,12 @@
 """Shape-model uncertainty as a model-error covariance of the predicted moments.
 
 A hypothesis predicts moments *in a given shape*; a shape error mimics an interior change
-(``bench/study_interior_shape.py``: stretching the built-in shape by 1e-7 relative, 17 um, already
-excludes the true homogeneous hypothesis at 24 sigma at baseline flyby noise). A real shape model
-is good to metres, so the test must carry that error. Here the surface is perturbed by smooth
-random radial displacements ``delta(u) = g0 + g . u + u^T G u`` (``u`` the unit vector from the
-centroid; ``g0``, ``g``, symmetric ``G`` standard normal; scaled so the RMS displacement over the
+(``python -m flybyinv.studies.interior_shape``: stretching the built-in shape by 1e-7
+relative, 17 um, already excludes the true homogeneous hypothesis at 24 sigma at baseline flyby
+noise). A real shape model is good to metres, so the test must carry that error. Here the
+surface is perturbed by smooth random radial displacements
+``delta(u) = g0 + g . u + u^T G u`` (``u`` the unit vector from the centroid;
+``g0``, ``g``, symmetric ``G`` standard normal; scaled so the RMS displacement over the
 vertices is ``sigma_m``), the uniform-density moments of each perturbed shape are computed
 exactly, and their sample covariance over ``n_draws`` draws is the model-error covariance added
 to the data's (:meth:`MomentData.with_model_error`). Degree <= 2 perturbations are the ones the

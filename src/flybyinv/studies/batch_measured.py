@@ -1,6 +1,6 @@
 """Calibration of the batch attitude fit on photometry + imaging, 2029 geometry (issue 17 item 6):
-``--draws`` seeded noise draws, the numbers of ``tests/invert/inertia/test_batch_measured.py`` written out
-(the set-up of both: :mod:`flybyinv.studies.measured_setup`).
+``--draws`` seeded noise draws, the numbers of ``tests/invert/inertia/test_batch_measured.py``
+written out (the set-up of both: :mod:`flybyinv.studies.measured_setup`).
 
 Truth, measurements and start as that test (its module docstring): ``apophis-2029-goldstone`` at
 60 s; ground photometry at night (Maunakea, Haleakala, La Palma; 300 s, 0.01 mag + 0.02 mag per

@@ -21,8 +21,11 @@ import numpy as np
 
 def _flybyinv(argv: list[str], capture: bool = False) -> subprocess.CompletedProcess:
     """``flybyinv <argv>`` in a child process, as a user runs it (studies/ do not import cli/)."""
-    return subprocess.run([sys.executable, "-m", "flybyinv.cli", *argv], check=False,
-                          capture_output=capture, text=True)
+    r = subprocess.run([sys.executable, "-m", "flybyinv.cli", *argv], check=False,
+                       capture_output=capture, text=True)
+    if capture and r.stderr:
+        sys.stderr.write(r.stderr)        # what the user would see; stdout is the JSON
+    return r
 
 
 def one(seed: int, work: Path) -> dict:

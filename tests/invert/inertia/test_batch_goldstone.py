@@ -7,8 +7,8 @@ only the noise is redrawn per seed (``observe_tracking(rng=seed)``); ``invert_in
 method="batch")`` runs with its defaults (the force model from the data, as the front end does).
 Before the staged start, 10 of 13 such draws were rejected (status -5).
 
-The 40-draw run is ``bench/study_batch_goldstone.py`` (docs/studies/batch-goldstone/); this file
-takes its first ``N_DRAWS`` seeds.
+The 40-draw run is ``python -m flybyinv.studies.batch_goldstone``
+(docs/studies/batch-goldstone/); this file takes its first ``N_DRAWS`` seeds.
 """
 
 from __future__ import annotations
