@@ -4,6 +4,7 @@ into it, and the estimate records it."""
 
 import dataclasses
 import json
+import re
 
 import numpy as np
 import pytest
@@ -26,6 +27,8 @@ def test_each_options_class_documents_and_checks_its_defaults(cls):
     for name in cls.names():   # the generated numpydoc section names each option and default
         default_text = repr(getattr(default, name)).replace("*", r"\*")
         assert f"{name} : " in cls.__doc__ and f"default {default_text}" in cls.__doc__, name
+    # reStructuredText: a bare "|" starts a substitution (Sphinx -W fails on it); "*" escaped
+    assert "|" not in re.sub(r"``[^`]*``", "", cls.__doc__), cls.__name__
     assert cls.from_mapping(default.to_dict()) == default   # a record reads back
     json.dumps(default.to_dict())
 

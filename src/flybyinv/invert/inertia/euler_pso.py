@@ -299,7 +299,8 @@ class PaperPsoInertiaOptions(PsoOptions):
                                       "(m); None: the reference point", check=vector3())
     polish: bool = option(False, "bool", "replace the PSO answer by the exact least-squares "
                           "minimiser when it is better (reported)", check=boolean())
-    snr_min: float = option(10.0, "float", "response test: RMS |omega_dot| over its noise floor "
+    snr_min: float = option(10.0, "float", "response test: RMS ``|omega_dot|`` over its "
+                            "noise floor "
                             "(status -1 below)", check=real(nonneg=True))
     std_max_frac: float = option(0.01, "float", "conditioning test: largest predicted 1-sigma "
                                  "as a fraction of the box width (status -2 above)",

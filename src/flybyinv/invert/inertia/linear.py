@@ -130,7 +130,8 @@ class LinearOptions(WlsOptions):
                                   check=boolean())
     systematics: bool = option(True, "bool", "add the predicted truncation and "
                                "errors-in-variables biases to the covariance", check=boolean())
-    octupole_bound: float | None = option(None, "float or None", "a-priori bound on |T3| / Ixx "
+    octupole_bound: float | None = option(None, "float or None", "a-priori bound on "
+                                          "``|T3| / Ixx`` "
                                           "(m; 0.3 x the body's largest radius is generous): at "
                                           "degree 2 the worst-case octupole bias is bounded and "
                                           "flagged (status -6)",
