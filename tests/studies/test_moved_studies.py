@@ -27,6 +27,22 @@ def test_moved_study_imports_and_has_a_main(name):
     assert callable(getattr(mod, "main", None)), f"flybyinv.studies.{name} has no main()"
 
 
+def test_importing_a_study_leaves_the_environment_alone():
+    # a study that set NUMBA_NUM_THREADS at import changed the numba thread count of the test
+    # worker that imported it, and every parallel kernel after it failed (found in CI)
+    import json
+    import subprocess
+    import sys
+
+    code = ("import json, os; before = dict(os.environ); import importlib; "
+            f"[importlib.import_module('flybyinv.studies.' + n) for n in {MOVED!r}]; "
+            "print(json.dumps(sorted(k for k in set(before) | set(os.environ) "
+            "if before.get(k) != os.environ.get(k))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, timeout=300)
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == []
+
+
 def test_no_study_left_in_bench():
     assert not sorted(p.name for p in (ROOT / "bench").glob("study_*.py"))
 

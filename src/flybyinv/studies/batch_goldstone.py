@@ -26,14 +26,9 @@ The CI variant is ``tests/invert/inertia/test_batch_goldstone.py`` (the first 10
 
 from __future__ import annotations
 
-import os
-
-for _k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS",
-           "FLYBYINV_NUM_THREADS"):
-    os.environ.setdefault(_k, "1")
-
 import argparse
 import json
+import os
 import time
 import warnings
 from pathlib import Path
@@ -93,6 +88,12 @@ def summarise(rows, truth) -> dict:
 
 
 def main():
+    # one thread per process, set when run, never at import (an import in a test worker would
+    # change the worker's numba thread count under the tests that follow)
+    from .._worker_env import SINGLE_THREAD_ENV
+
+    for key, value in SINGLE_THREAD_ENV.items():
+        os.environ.setdefault(key, value)
     ap = argparse.ArgumentParser()
     ap.add_argument("--draws", type=int, default=40)
     ap.add_argument("--first", type=int, default=1, help="first seed")
