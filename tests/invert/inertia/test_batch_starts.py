@@ -14,7 +14,7 @@ import pytest
 from scipy.optimize import least_squares
 
 from flybyinv.errors import EstimationError
-from flybyinv.invert import invert_inertia
+from flybyinv.invert import BatchOptions, invert_inertia
 from flybyinv.invert.common.adequacy import P_MODEL, fit_statistics
 from flybyinv.invert.common.trust import STATUS_MODEL_REJECTED
 from flybyinv.invert.inertia.batch_starts import (
@@ -49,7 +49,7 @@ class _DoubleWell:
 
 def _toy_fit():
     win = SimpleNamespace(omega=np.array([[1e-4, 2e-4, 3e-4]]))
-    return SimpleNamespace(win=win, max_nfev=50, noise_free=False)
+    return SimpleNamespace(win=win, options=BatchOptions(max_nfev=50), noise_free=False)
 
 
 def test_multi_start_stops_when_a_second_start_confirms_the_best_and_flags_a_rival():

@@ -138,7 +138,7 @@ def _fit_fixed(*, degree3, shared=None, **kw):
     (:func:`fit_attitude_arc`); ``shared``: orbit, grid and start from a previous fit of the
     same data (``share_start``). Returns ``(estimate, q_fit, omega_fit, shared record)``."""
     fit = ArcFit(**kw, orbit_record=None if shared is None else shared["orbit"])
-    win, start = fit.win, fit.start
+    win, start = fit.win, fit.options.start
     n_m = 7 if degree3 else 0
     x_att = np.r_[np.zeros(3), win.omega[0]]
     if shared is not None:
@@ -164,6 +164,6 @@ def _fit_fixed(*, degree3, shared=None, **kw):
                               "failed (non-uniform sampling?); pass `start=` (5,) ratios")
     fit.make_arc(x_att, x_ratio, u0)
     prob = fit.problem(n_m)
-    res = prob.solve(np.r_[x_att, x_ratio, u0], fit.max_nfev, method=fit.solver,
+    res = prob.solve(np.r_[x_att, x_ratio, u0], fit.options.max_nfev, method=fit.solver,
                      orbit_columns=fit.orbit_columns())
     return fit.finish(prob, res, label, x_ratio)

@@ -70,23 +70,17 @@ class ArcFit:
             raise EstimationError(f"the batch fit needs at least 4 samples, got {n}")
         o = self.options = options
         self.win, self.gm, self.truth, self.seed = win, gm, truth, seed
-        self.moments3_truth, self.moments3_prior = o.moments3_truth, o.moments3_prior
-        self.max_step, self.dense, self.step_tol = o.max_step, o.dense, o.step_tol
-        self.max_nfev, self.snr_min, self.std_max = o.max_nfev, o.snr_min, o.std_max
-        self.consider_orbit, self.start = o.consider_orbit, o.start
         _s_r, _s_v, self.s_att, self.s_w, self.noise_free = sigma_floors(win)
         self.pert = force_model(o.perturbations)
         self.orbit = (orbit_from(o.orbit, win, gm, self.pert) if orbit_record is None
                       else orbit_record)
-        self.orbit_option = o.orbit
-        self.com_offset = o.com_offset
         self.stride = start_stride_for(win.t, o.start_stride)
         self.arc = self.step_info = None
         self.messages = STATUS
 
     def offset_for_start(self):
         """The centre-of-mass offset of the closed-form start ("fit": the orbit fit's)."""
-        c, fit, orbit = self.com_offset, self.orbit[5], self.orbit_option
+        c, fit, orbit = self.options.com_offset, self.orbit[5], self.options.orbit
         if isinstance(c, str):  # "fit": reuse the orbit fit's offset when there is one
             if fit is not None:
                 c = np.array(fit["c"])
@@ -112,17 +106,17 @@ class ArcFit:
         how :func:`~flybyinv.invert.attitude.checked_arc` refines it)."""
         if self.arc is not None:
             return self.arc, self.step_info
-        win = self.win
+        win, o = self.win, self.options
         r0, v0, t0, cov_orb = self.orbit[:4]
-        orbit_columns = bool(self.consider_orbit and cov_orb is not None)
-        sample_step = PAPER_STEP if self.max_step is None else float(self.max_step)
-        if self.dense and not self.noise_free:
+        orbit_columns = bool(o.consider_orbit and cov_orb is not None)
+        sample_step = PAPER_STEP if o.max_step is None else float(o.max_step)
+        if o.dense and not self.noise_free:
             q_start = quat_start(win.q[0], x_att[0:3])
             self.arc, self.step_info = checked_arc(
                 win.t, (r0, v0, t0), self.gm, (q_start, x_att[3:6], x_ratio, u0), self.s_att,
                 self.s_w, omega_max=float(np.max(np.linalg.norm(win.omega, axis=1))),
-                max_step=math.inf if self.max_step is None else float(self.max_step),
-                sample_step=sample_step, tol=self.step_tol, orbit_columns=orbit_columns,
+                max_step=math.inf if o.max_step is None else float(o.max_step),
+                sample_step=sample_step, tol=o.step_tol, orbit_columns=orbit_columns,
                 perturbations=self.pert, refine=refine)
         else:
             self.arc = AttitudeArc(win.t, (r0, v0, t0), self.gm, max_step=sample_step,
@@ -138,14 +132,14 @@ class ArcFit:
 
     def orbit_columns(self) -> bool:
         """Whether the covariance takes the orbit as consider parameters (orbit columns)."""
-        return bool(self.consider_orbit and self.orbit[3] is not None)
+        return bool(self.options.consider_orbit and self.orbit[3] is not None)
 
     def problem(self, n_m):
         """The :class:`BatchProblem` at ``n_m`` moment coordinates on the built grid."""
         prob = BatchProblem(self.arc, self.win.q, self.win.omega, self.s_att, self.s_w,
                             self.win.q[0], n_m)
-        if n_m and self.moments3_prior is not None:
-            m_p, s_p = self.moments3_prior
+        if n_m and self.options.moments3_prior is not None:
+            m_p, s_p = self.options.moments3_prior
             prob.set_prior(M3.observable_basis().T @ np.asarray(m_p, dtype=float), s_p)
         return prob
 
@@ -158,7 +152,7 @@ class ArcFit:
         x = res.x
         white, _, q_fit, w_fit = prob.evaluate(x)
         consider = None
-        with_orbit = self.consider_orbit and cov_orb is not None
+        with_orbit = self.options.consider_orbit and cov_orb is not None
         # one product of the tall Jacobian (orbit columns included: they are the consider
         # block J^T J_orbit) instead of its QR and copies (issue 23)
         J_full = prob.evaluate(x, orbit=bool(with_orbit))[1]
@@ -184,8 +178,8 @@ class ArcFit:
         response = float(np.sqrt(np.mean(np.sum(dw ** 2, axis=1))))
         floor = float(np.sqrt(np.mean(np.sum(np.maximum(win.sigma_omega, FLOOR_REL * np.abs(
             win.omega).max()) ** 2, axis=1))))
-        status = observability_status(sig, response / max(floor, 1e-300), self.snr_min,
-                                      self.std_max, singular)
+        status = observability_status(sig, response / max(floor, 1e-300), self.options.snr_min,
+                                      self.options.std_max, singular)
         if status > 0 and res.status == 0:
             status = 3
         warn_status(status, STATUS)
@@ -205,7 +199,7 @@ class ArcFit:
             "fit": fs, "singular_values": sv.tolist(), "lsq_status": int(res.status),
             "lsq_message": res.message, "propagations": prob.nprop,
             "max_step_s": float(arc.step), "dense_output": bool(arc.dense),
-            "step_grid": {**step_info, "tol": float(self.step_tol) if arc.dense else None},
+            "step_grid": {**step_info, "tol": float(self.options.step_tol) if arc.dense else None},
             "torque_degree": 3 if n_m else 2, "moments3": None,
             "start": start_label, "start_x": np.asarray(x_start).tolist(),
             "start_stride": self.stride, "noise_free": self.noise_free,
@@ -219,7 +213,8 @@ class ArcFit:
         if fit is not None:
             meta["com_fit"] = {"c": fit["c"], "sigma_c": fit["sigma_c"]}
         if n_m:
-            meta["moments3"] = M3.summarise(x[11:], cov_total[11:, 11:], self.moments3_truth)
+            meta["moments3"] = M3.summarise(x[11:], cov_total[11:, 11:],
+                                            self.options.moments3_truth)
             meta["moments3"]["covariance_coordinates"] = cov_total[11:, 11:].tolist()
         status = check_model(meta, status, fs, "batch")
         est = InertiaEstimate(

@@ -103,8 +103,8 @@ def closed_form_starts(fit):
 
     ``fit``: the :class:`~flybyinv.invert.inertia.batch_fit.ArcFit` (its ``start`` when given:
     the only candidate, trusted as the user's choice)."""
-    if fit.start is not None:
-        x = np.array(getattr(fit.start, "x", fit.start), dtype=float)
+    if fit.options.start is not None:
+        x = np.array(getattr(fit.options.start, "x", fit.options.start), dtype=float)
         return [("given", x)], {"reliable": True, "reasons": ["start given"]}
     lin = fit.closed_form(False)
     if lin is None or not np.all(np.isfinite(lin.x)):
@@ -174,7 +174,7 @@ def degree2_pass(fit, prob, cands, reliable, gen, n_starts):
             x0 = xb + spread * gen.standard_normal(5)
             draws.append(x0.tolist())
             source = f"random draw {len(draws)} (rng)"
-        runs.append((prob.solve(np.r_[x_att, x0], fit.max_nfev, **STAGED_TOL), source,
+        runs.append((prob.solve(np.r_[x_att, x0], fit.options.max_nfev, **STAGED_TOL), source,
                      np.asarray(x0), None))
         new = len(runs) - 1
         if runs[new][0].cost < runs[best][0].cost:
@@ -316,7 +316,7 @@ def staged_fit(fit, moments3, gen, n_starts=N_STARTS):
     if mode != "off":
         prob3 = fit.problem(7)
         u0 = prob3.prior_u if prob3.prior_u is not None else np.zeros(7)
-        res3 = prob3.solve(np.r_[res2.x, u0], fit.max_nfev, **STAGED_TOL)
+        res3 = prob3.solve(np.r_[res2.x, u0], fit.options.max_nfev, **STAGED_TOL)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             out3, w3 = fit.finish(prob3, res3, "degree-2 fit (staged)", res2.x[6:11]), \

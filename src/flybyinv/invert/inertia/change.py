@@ -308,7 +308,7 @@ def _arcs(fit: ArcFit, t_c, split, orbit_columns=False):
             b2 = np.array([t_c, t2[-1]])
         make = [(t1, b1, math.inf), (t2, b2, math.inf)]
     else:
-        step = PAPER_STEP if fit.max_step is None else float(fit.max_step)
+        step = PAPER_STEP if fit.options.max_step is None else float(fit.options.max_step)
         make = [(t1, None, step), (t2, None, step)]
     return tuple(AttitudeArc(tt, (r0, v0, t0), fit.gm, max_step=ms, perturbations=fit.pert,
                              step=bb, orbit_columns=orbit_columns) for tt, bb, ms in make)
