@@ -32,6 +32,7 @@ import numpy as np
 
 from ...dynamics.perturbations import Perturbations
 from ...errors import EstimationError
+from .estimate import _jsonable
 
 _DOC, _TYPE, _CHECK = "flybyinv_doc", "flybyinv_type", "flybyinv_check"
 
@@ -130,28 +131,20 @@ def _same(a, b) -> bool:
 
 
 def jsonable_option(value):
-    """A JSON-ready record of an option value (arrays -> lists, objects -> their record)."""
-    if value is None or isinstance(value, (bool, str)):
-        return value
-    if isinstance(value, (np.bool_,)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        v = float(value)
-        return v if math.isfinite(v) else None
-    if isinstance(value, np.ndarray):
-        return jsonable_option(value.tolist())
-    if isinstance(value, (list, tuple)):
-        return [jsonable_option(v) for v in value]
-    if isinstance(value, dict):
-        return {str(k): jsonable_option(v) for k, v in value.items()}
+    """A JSON-ready record of an option value: a force model or an estimate given as an option
+    by its record, the rest as the estimates' own records (:func:`.estimate._jsonable`; arrays
+    -> lists, non-finite floats -> None), anything else by its ``repr``."""
     if hasattr(value, "to_meta"):          # Perturbations
         return value.to_meta()
     if hasattr(value, "x") and hasattr(value, "method"):   # an estimate given as start/orbit
         return {"estimate": type(value).__name__, "method": value.method,
-                "x": jsonable_option(np.asarray(value.x))}
-    return repr(value)
+                "x": _jsonable(np.asarray(value.x))}
+    if isinstance(value, dict):
+        return {str(k): jsonable_option(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable_option(v) for v in value]
+    out = _jsonable(value)
+    return out if out is None or isinstance(out, (bool, int, float, str, list)) else repr(value)
 
 
 def options_class(cls):
