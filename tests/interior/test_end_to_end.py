@@ -18,43 +18,18 @@ import pytest
 
 from flybyinv.body.example_meshes import peanut_mesh, potato_mesh
 from flybyinv.cli import main
+from flybyinv.studies.interior_truth import scenario_toml as interior_scenario
 
-ORBIT = {"distance": 7.0e7, "speed": 5700.0, "perigee": 3.8e7}
+ORBIT = {"distance": 7.0e7, "speed": 5700.0}   # perigee 3.8e7 m (the scenario's)
 WINDOW = ("perigee-8000", "perigee+8000")
 DURATION = 19_000.0
 
 
 def scenario_toml(name: str, body: str) -> str:
-    """A scenario in the layout of the built-in paper scenarios, with ``body`` (TOML text of the
-    [body] table) and the short orbit above."""
-    return f"""[scenario]
-name = "{name}"
-[body]
-total_mass = 4.6e10
-n_points = 4000
-{body}
-[orbit]
-distance = {ORBIT['distance']}
-speed = {ORBIT['speed']}
-perigee = {ORBIT['perigee']}
-[attitude]
-q0 = [1.0, 0.0, 0.0, 0.0]
-spin_rate = 5.82e-5
-spin_axis = [0.25, 0.15, 1.0]
-[propagation]
-duration = {DURATION}
-integrator = "rk4"
-dt = 5.0
-output_step = 5.0
-gravity = "mass-moments"
-degree = 4
-translation = "coupled"
-[observation]
-cadence = 5.0
-window = ["{WINDOW[0]}", "{WINDOW[1]}"]
-noise = "paper-baseline"
-seed = 0
-"""
+    """The study's scenario (:func:`flybyinv.studies.interior_truth.scenario_toml`) with
+    ``body`` (TOML text of the [body] table) and the short orbit above."""
+    return interior_scenario(name, body, distance=ORBIT["distance"], speed=ORBIT["speed"],
+                             duration=DURATION, window=WINDOW)
 
 
 def run_pipeline(tmp_path, toml: str, shape_arg: list, hypotheses: str, extra=(), seed=1):

@@ -34,7 +34,13 @@ ORBIT = (1.4e8, 5440.0)            # perigee at 24,187 s: perigee +-20,000 s fit
 DURATION = 45_000.0
 
 
-def _toml(name, body):
+def scenario_toml(name: str, body: str, *, distance: float = ORBIT[0],
+                  speed: float = ORBIT[1], duration: float = DURATION,
+                  window=("perigee-20000", "perigee+20000")) -> str:
+    """A scenario in the layout of the built-in paper scenarios: ``body`` (TOML text of the
+    [body] table), a hyperbolic flyby from ``distance`` (m) at ``speed`` (m/s) to the 3.8e7 m
+    perigee, propagated ``duration`` (s) and observed at baseline noise over ``window`` (the
+    issue's perigee +-20,000 s by default; the end-to-end test uses a shorter arc)."""
     return f"""[scenario]
 name = "{name}"
 [body]
@@ -42,15 +48,15 @@ total_mass = 4.6e10
 n_points = 4000
 {body}
 [orbit]
-distance = {ORBIT[0]}
-speed = {ORBIT[1]}
+distance = {distance}
+speed = {speed}
 perigee = 3.8e7
 [attitude]
 q0 = [1.0, 0.0, 0.0, 0.0]
 spin_rate = 5.82e-5
 spin_axis = [0.25, 0.15, 1.0]
 [propagation]
-duration = {DURATION}
+duration = {duration}
 integrator = "rk4"
 dt = 5.0
 output_step = 5.0
@@ -59,7 +65,7 @@ degree = 4
 translation = "coupled"
 [observation]
 cadence = 5.0
-window = ["perigee-20000", "perigee+20000"]
+window = ["{window[0]}", "{window[1]}"]
 noise = "paper-baseline"
 seed = 0
 """
@@ -80,10 +86,11 @@ def _case(name, folder):
     if name == "peanut-bilobed":
         body = (f'shape = "file"\nfile = "{obj}"\nunits = "m"\ndensity = "bilobed"\n'
                 '[body.density_params]\ncontrast = 0.3\naxis = "x"\nsplit = 0.0')
-        return _toml(name, body), shape + ["--hypotheses", "homogeneous,bilobed"], "bilobed", \
+        return scenario_toml(name, body), shape + ["--hypotheses", "homogeneous,bilobed"], \
+            "bilobed", \
             {"lobe.split": 0.0, "lobe.contrast": 0.3}
     if name == "paper-bilobed":
-        return (_toml(name, 'shape = "apophis-like"\ndensity = "bilobed"'),
+        return (scenario_toml(name, 'shape = "apophis-like"\ndensity = "bilobed"'),
                 shape + ["--hypotheses", "homogeneous,bilobed"], "bilobed",
                 {"lobe.split": 0.0, "lobe.contrast": 0.3})
     if name == "potato-core":
@@ -95,7 +102,7 @@ def _case(name, folder):
                 'void_fraction = 0.12\nrng = 3')
     else:
         body = 'shape = "apophis-like"\ndensity = "rubble-pile"'
-    toml = _toml(name, body)
+    toml = scenario_toml(name, body)
     (folder / "probe.toml").write_text(toml)
     params = build_scenario_body(load_scenario(str(folder / "probe.toml"))).meta[
         "density_params"]
