@@ -67,7 +67,7 @@ def _options(args):
             opts.setdefault("max_iter", args.max_iter)
         if args.moments3 is not None and "moments3" in cls.names():
             opts.setdefault("moments3", {"on": True, "off": False, "auto": "auto"}[args.moments3])
-        out.append(cls.from_mapping(opts, source=f"{flag} (method {method!r})"))
+        out.append(cls.from_mapping(opts, source=flag))
     if args.max_iter and "paper-pso" not in (args.method, args.com_method):
         raise FlybyinvError(f"--max-iter applies to the paper-pso method only, not --method "
                             f"{args.method!r} / --com-method {args.com_method!r} (use --option / "
